@@ -1,0 +1,150 @@
+"""One LCM connection per process, with typed subscriptions that survive bad input.
+
+Every process talks through a `Bus`. A message that does not decode as the
+channel's type (malformed bytes, another type's fingerprint) is dropped with a
+rate-limited warning that names the channel; the process keeps running.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import lcm
+
+DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+class LcmMessage(Protocol):
+    """What lcm-gen's Python classes offer."""
+
+    def encode(self) -> bytes: ...
+
+    @classmethod
+    def decode(cls, data: bytes) -> "LcmMessage": ...
+
+
+def lcm_url(explicit: str | None = None) -> str:
+    """The URL every tool uses: explicit, else $LCM_DEFAULT_URL, else LCM's default."""
+    return explicit or os.environ.get("LCM_DEFAULT_URL") or DEFAULT_LCM_URL
+
+
+class RateLimitedWarning:
+    """Logs the first occurrence at once and then at most one line per period, with a count."""
+
+    def __init__(self, logger: logging.Logger, period_s: float = 5.0) -> None:
+        self._logger = logger
+        self._period_s = period_s
+        self._last: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+        self._lock = threading.Lock()
+
+    def warn(self, key: str, message: str) -> None:
+        now = time.monotonic()
+        with self._lock:
+            last = self._last.get(key)
+            if last is not None and now - last < self._period_s:
+                self._suppressed[key] = self._suppressed.get(key, 0) + 1
+                return
+            suppressed = self._suppressed.pop(key, 0)
+            self._last[key] = now
+        more = f" ({suppressed} more since the last warning)" if suppressed else ""
+        self._logger.warning("%s%s", message, more)
+
+
+@dataclass
+class Subscription:
+    channel: str
+    msg_type: type
+    handler: Callable[[Any], None]
+    dropped: int = 0
+    received: int = 0
+    _lcm_sub: Any = field(default=None, repr=False)
+
+
+class Bus:
+    """A process's LCM connection: publish, typed subscribe, and a handler thread."""
+
+    def __init__(self, name: str, url: str | None = None) -> None:
+        self.name = name
+        self.url = lcm_url(url)
+        self.log = logging.getLogger(f"rosco.{name}")
+        self._lc = lcm.LCM(self.url)
+        self._warn = RateLimitedWarning(self.log)
+        self._subs: list[Subscription] = []
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+
+    def publish(self, channel: str, msg: LcmMessage) -> None:
+        self._lc.publish(channel, msg.encode())
+
+    def publish_raw(self, channel: str, data: bytes) -> None:
+        self._lc.publish(channel, data)
+
+    def subscribe(self, channel: str, msg_type: type, handler: Callable[[Any], None],
+                  queue_capacity: int | None = None) -> Subscription:
+        """Calls handler(decoded message) on the handler thread; undecodable data is dropped."""
+        sub = Subscription(channel, msg_type, handler)
+
+        def on_message(chan: str, data: bytes) -> None:
+            try:
+                msg = msg_type.decode(data)
+            except Exception as exc:  # any decoder failure means bad input, not a bug here
+                sub.dropped += 1
+                self._warn.warn(f"decode:{chan}", f"dropped a message on channel '{chan}': "
+                                f"not a valid {msg_type.__name__} ({type(exc).__name__}: {exc})")
+                return
+            sub.received += 1
+            try:
+                handler(msg)
+            except Exception:
+                self.log.exception("handler for channel '%s' failed", chan)
+
+        sub._lcm_sub = self._lc.subscribe(_exact(channel), on_message)
+        if queue_capacity is not None:
+            sub._lcm_sub.set_queue_capacity(queue_capacity)
+        self._subs.append(sub)
+        return sub
+
+    def unsubscribe(self, sub: Subscription) -> None:
+        self._lc.unsubscribe(sub._lcm_sub)
+        self._subs.remove(sub)
+
+    @property
+    def subscriptions(self) -> list[Subscription]:
+        return list(self._subs)
+
+    def start(self) -> "Bus":
+        """Starts the thread that dispatches incoming messages to handlers."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._spin, name=f"lcm-{self.name}", daemon=True)
+            self._thread.start()
+        return self
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._lc.handle_timeout(50)
+            except Exception:
+                self.log.exception("LCM dispatch failed")
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+        self._thread = None
+
+    def __enter__(self) -> "Bus":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _exact(channel: str) -> str:
+    """LCM subscribes by regular expression; channels here are matched literally."""
+    return re.escape(channel)

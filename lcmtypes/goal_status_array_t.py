@@ -11,22 +11,25 @@ import lcmtypes
 
 class goal_status_array_t(object):
     """
-    The server's heartbeat: every goal it knows, at >= 5 Hz and on change.
-    server_id names the server process instance, so a client can tell a
-    respawned server from the one that took its goal.
+    The server's heartbeat: every goal it knows (complete = true), at >= 5 Hz;
+    between heartbeats, on every change, only the goals that changed
+    (complete = false). server_id names the server process instance, so a
+    client can tell a respawned server from the one that took its goal.
     """
 
-    __slots__ = ["header", "server_id", "n", "status_list"]
+    __slots__ = ["header", "server_id", "complete", "n", "status_list"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "int32_t", "lcmtypes.goal_status_t"]
+    __typenames__ = ["lcmtypes.header_t", "string", "boolean", "int32_t", "lcmtypes.goal_status_t"]
 
-    __dimensions__ = [None, None, None, ["n"]]
+    __dimensions__ = [None, None, None, None, ["n"]]
 
     def __init__(self):
         self.header = lcmtypes.header_t()
         """ LCM Type: lcmtypes.header_t """
         self.server_id = ""
         """ LCM Type: string """
+        self.complete = False
+        """ LCM Type: boolean """
         self.n = 0
         """ LCM Type: int32_t """
         self.status_list = []
@@ -45,7 +48,7 @@ class goal_status_array_t(object):
         buf.write(struct.pack('>I', len(__server_id_encoded)+1))
         buf.write(__server_id_encoded)
         buf.write(b"\0")
-        buf.write(struct.pack(">i", self.n))
+        buf.write(struct.pack(">bi", self.complete, self.n))
         for i0 in range(self.n):
             assert self.status_list[i0]._get_packed_fingerprint() == lcmtypes.goal_status_t._get_packed_fingerprint()
             self.status_list[i0]._encode_one(buf)
@@ -66,6 +69,7 @@ class goal_status_array_t(object):
         self.header = lcmtypes.header_t._decode_one(buf)
         __server_id_len = struct.unpack('>I', buf.read(4))[0]
         self.server_id = buf.read(__server_id_len)[:-1].decode('utf-8', 'replace')
+        self.complete = bool(struct.unpack('b', buf.read(1))[0])
         self.n = struct.unpack(">i", buf.read(4))[0]
         self.status_list = []
         for i0 in range(self.n):
@@ -76,7 +80,7 @@ class goal_status_array_t(object):
     def _get_hash_recursive(parents):
         if goal_status_array_t in parents: return 0
         newparents = parents + [goal_status_array_t]
-        tmphash = (0x3a7c57e6a5da5fc9+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.goal_status_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0x402d01294ef96dbc+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.goal_status_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -39,4 +39,6 @@ class ProcessContext:
         self.bus.start()
         while not self.stop.wait(0.5):
             pass
+
+    def close(self) -> None:
         self.bus.close()

@@ -1,0 +1,1 @@
+"""The robot's functions, one process each: arm, gripper, base, perception, diagnostics."""

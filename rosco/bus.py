@@ -110,9 +110,16 @@ class Bus:
         self._subs.append(sub)
         return sub
 
+    def subscribe_raw(self, channel: str, handler: Callable[[str, bytes], None]) -> Any:
+        """Undecoded bytes, for tools that handle any type (benchmarks, fuzzing, logs)."""
+        return self._lc.subscribe(_exact(channel), handler)
+
     def unsubscribe(self, sub: Subscription) -> None:
-        self._lc.unsubscribe(sub._lcm_sub)
-        self._subs.remove(sub)
+        if isinstance(sub, Subscription):
+            self._lc.unsubscribe(sub._lcm_sub)
+            self._subs.remove(sub)
+        else:
+            self._lc.unsubscribe(sub)
 
     @property
     def subscriptions(self) -> list[Subscription]:

@@ -67,13 +67,21 @@ PING = ActionSpec("ping", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t, lcmtyp
                   server="diagnostics", clients=("rosco ping", "rosco demo"),
                   description="round trip to a live process")
 
-ACTIONS: tuple[ActionSpec, ...] = (PING,)
+BENCH_NOOP = ActionSpec("bench_noop", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t,
+                        lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
+                        description="no-op action of `rosco bench action-latency`")
+
+ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP)
 
 TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", 1000.0, ("every process",),
             "sim time; every process's clock follows it when present"),
     Channel("process_status", lcmtypes.process_status_t, "launcher", 1.0, ("rosco ps",),
             "table of the launched processes"),
+    Channel("bench/ping", lcmtypes.ping_goal_t, "rosco bench", None, ("rosco bench",),
+            "raw LCM ping of `rosco bench action-latency`"),
+    Channel("bench/pong", lcmtypes.ping_goal_t, "rosco bench", None, ("rosco bench",),
+            "raw LCM pong (the ping's bytes sent back)"),
 )
 
 

@@ -137,11 +137,13 @@ class ActionClient:
         if not isinstance(goal, self.spec.goal):
             raise TypeError(f"action '{self.spec.name}' takes a {self.spec.goal.__name__}, "
                             f"not a {type(goal).__name__}")
-        if not self.wait_for_server(server_timeout):
-            raise ActionServerUnavailable(
-                f"no server for action '{self.spec.name}' answered within {server_timeout:g} s on "
-                f"{self.bus.url}: is '{self.spec.server}' running? (see `rosco ps`)")
-        server_id = self.live_server() or ""
+        server_id = self.live_server()
+        if server_id is None:
+            if not self.wait_for_server(server_timeout):
+                raise ActionServerUnavailable(
+                    f"no server for action '{self.spec.name}' answered within {server_timeout:g} s "
+                    f"on {self.bus.url}: is '{self.spec.server}' running? (see `rosco ps`)")
+            server_id = self.live_server() or ""
         stamp = self.clock.now_utime()
         envelope = action_goal_t()
         envelope.header.utime = stamp

@@ -29,6 +29,9 @@ from rosco.clock import Clock
 
 POLICIES = ("queue", "preempt", "parallel")
 REMEMBERED_CANCEL_S = 5.0  # a cancel for an unknown id waits this long for its goal
+# Status changes go out within this delay, coalesced, from the status thread: off
+# the path of a goal's result, which is published at once and carries the status.
+STATUS_COALESCE_S = 0.002
 
 
 class InvalidTransition(RuntimeError):
@@ -92,10 +95,13 @@ class ActionServer:
         self._lock = threading.RLock()
         self._goals: dict[str, ServerGoalHandle] = {}
         self._finished: collections.deque[str] = collections.deque()
-        self._pending: queue.Queue[ServerGoalHandle | None] = queue.Queue()
+        self._pending: queue.SimpleQueue[ServerGoalHandle | None] = queue.SimpleQueue()
+        self._busy = 0  # goals being executed by the queue worker
         self._cancelled_ids: dict[str, float] = {}
         self._last_cancel_stamp = 0
         self._seq = 0
+        self._changed: dict[str, ServerGoalHandle] = {}
+        self._status_due = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._warn = RateLimitedWarning(bus.log)
@@ -170,7 +176,8 @@ class ActionServer:
                 for other in self._goals.values():
                     if other is not handle and not other.is_done:
                         self._cancel(other, "replaced by a newer goal")
-            self._publish_status([handle])
+            if self.policy != "parallel" and (self._busy or not self._pending.empty()):
+                self._status_changed(handle)  # it will wait: say so now, not at the heartbeat
         if self.policy == "parallel":
             self._spawn(self._run, f"goal-{handle.id}", handle)
         else:
@@ -204,7 +211,7 @@ class ActionServer:
                 self._transition(handle, "canceled", text)
                 self._publish_result(handle, None)
             else:
-                self._publish_status([handle])
+                self._status_changed(handle)
 
     # -- execution ------------------------------------------------------------
     def _work_queue(self) -> None:
@@ -212,14 +219,16 @@ class ActionServer:
             handle = self._pending.get()
             if handle is None:
                 return
+            self._busy = 1
             self._run(handle)
+            self._busy = 0
 
     def _run(self, handle: ServerGoalHandle) -> None:
         with self._lock:
             if handle.is_done:
                 return  # recalled while it waited
             self._transition(handle, "accept", "")
-            self._publish_status([handle])
+            self._status_changed(handle)
         try:
             result = self.execute(handle)
         except Exception as exc:
@@ -262,10 +271,9 @@ class ActionServer:
         msg.header, msg.server_id, msg.status = self._header(), self.server_id, handle.status_msg()
         msg.result = result.encode()
         msg.size = len(msg.result)
-        # The result goes out before the status that says the goal is done, so a
-        # client never waits on a result that is still to come.
+        # The result carries the final status; the status list shows it from the
+        # next heartbeat on. So a client never sees "done" before the result.
         self.bus.publish(self.spec.channel("result"), msg)
-        self._publish_status([handle])
 
     def _publish_feedback(self, handle: ServerGoalHandle, feedback: Any) -> None:
         msg = action_feedback_t()
@@ -274,6 +282,11 @@ class ActionServer:
         msg.feedback = feedback.encode()
         msg.size = len(msg.feedback)
         self.bus.publish(self.spec.channel("feedback"), msg)
+
+    def _status_changed(self, handle: ServerGoalHandle) -> None:
+        with self._lock:
+            self._changed[handle.id] = handle
+            self._status_due.notify()
 
     def _publish_status(self, handles: list[ServerGoalHandle] | None = None) -> None:
         """Only `handles` (a change), or every goal known (the heartbeat) when None."""
@@ -299,6 +312,26 @@ class ActionServer:
             self._goals.pop(handle.id if handle else "", None)
 
     def _heartbeat(self) -> None:
-        # Wall time on purpose: liveness must not depend on how fast the sim runs.
-        while not self._stop.wait(self._period):
-            self._publish_status(None)
+        """Every goal each period; changed goals (still unfinished) soon after they change.
+
+        Wall time on purpose: liveness must not depend on how fast the sim runs.
+        """
+        next_beat = time.monotonic()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= next_beat:
+                with self._lock:
+                    self._changed.clear()
+                self._publish_status(None)
+                next_beat = now + self._period
+                continue
+            with self._lock:
+                if not self._changed:
+                    self._status_due.wait(next_beat - now)
+                    continue
+            time.sleep(STATUS_COALESCE_S)  # let quick goals finish: their result says it all
+            with self._lock:
+                changed = [h for h in self._changed.values() if not h.is_done]
+                self._changed.clear()
+            if changed:
+                self._publish_status(changed)

@@ -1,0 +1,7 @@
+"""Benchmarks of `rosco bench NAME --json`: each module measures one part and prints JSON."""
+
+# name -> (module, what it measures)
+BENCHMARKS: dict[str, tuple[str, str]] = {
+    "action-latency": ("benchmarks.action_latency",
+                       "raw LCM ping-pong vs. no-op action round trip between two processes"),
+}

@@ -1,0 +1,107 @@
+"""Raw LCM ping-pong vs. a no-op action round trip, between two processes over udpm.
+
+The parent times each round trip; the child echoes raw pings and serves the
+no-op action. Both paths wake the timing thread the same way (handler thread
+sets an event), so the difference is the action layer's own cost.
+"""
+from __future__ import annotations
+
+import os
+import random
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+from lcmtypes import ping_goal_t, ping_result_t
+
+from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
+from rosco.bus import Bus
+from rosco.channels import BENCH_NOOP
+from rosco.clock import Clock
+from rosco.errors import UserError
+from rosco.process import ProcessContext
+
+DEFAULT_N = 2000
+WARMUP = 200
+
+
+def serve() -> None:
+    """The child: pong every raw ping, serve the no-op action, until SIGINT."""
+    ctx = ProcessContext("bench-server")
+    ctx.bus.subscribe_raw("bench/ping", lambda _chan, data: ctx.bus.publish_raw("bench/pong", data))
+    server = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP, lambda _h: ping_result_t()).start()
+    print("READY", flush=True)
+    ctx.spin()
+    server.close()
+    ctx.close()
+
+
+def _percentiles(samples_s: list[float]) -> tuple[float, float]:
+    us = np.asarray(samples_s) * 1e6
+    return float(np.percentile(us, 50)), float(np.percentile(us, 99))
+
+
+def _raw_rtts(bus: Bus, n: int) -> list[float]:
+    pong = threading.Event()
+    bus.subscribe_raw("bench/pong", lambda _c, _d: pong.set())
+    payload = ping_goal_t().encode()
+    samples = []
+    for i in range(n + WARMUP):
+        pong.clear()
+        start = time.perf_counter()
+        bus.publish_raw("bench/ping", payload)
+        if not pong.wait(2.0):
+            raise UserError("benchmark server stopped answering raw pings")
+        if i >= WARMUP:
+            samples.append(time.perf_counter() - start)
+    return samples
+
+
+def _action_rtts(client: ActionClient, n: int) -> list[float]:
+    goal = ping_goal_t()
+    samples = []
+    for i in range(n + WARMUP):
+        start = time.perf_counter()
+        handle = client.send_goal(goal, server_timeout=5.0)
+        if not handle.wait(2.0) or handle.status != GoalStatus.SUCCEEDED:
+            raise UserError(f"no-op action failed: {handle}")
+        if i >= WARMUP:
+            samples.append(time.perf_counter() - start)
+    return samples
+
+
+def run(n: int | None = None, quiet: bool = False) -> dict:
+    n = n or DEFAULT_N
+    # A private port unless the caller chose a bus, so a running system is not disturbed.
+    url = os.environ.get("LCM_DEFAULT_URL") or \
+        f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
+    env = dict(os.environ, LCM_DEFAULT_URL=url, PYTHONUNBUFFERED="1", ROSCO_CLOCK="wall")
+    child = subprocess.Popen([sys.executable, "-m", "benchmarks.action_latency", "--serve"],
+                             env=env, stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        if child.stdout.readline().strip() != "READY":
+            raise UserError("the benchmark server process did not start")
+        with Bus("bench-client", url) as bus:
+            client = ActionClient(bus, Clock(bus, "wall"), BENCH_NOOP)
+            if not client.wait_for_server(5.0):
+                raise UserError("the benchmark's action server never showed up")
+            raw = _raw_rtts(bus, n)
+            action = _action_rtts(client, n)
+            client.close()
+    finally:
+        child.terminate()
+        child.wait(10)
+    raw_p50, raw_p99 = _percentiles(raw)
+    act_p50, act_p99 = _percentiles(action)
+    return {"benchmark": "action-latency", "n": n, "lcm_url": url,
+            "raw_lcm_rtt_us_p50": round(raw_p50, 1), "raw_lcm_rtt_us_p99": round(raw_p99, 1),
+            "action_rtt_us_p50": round(act_p50, 1), "action_rtt_us_p99": round(act_p99, 1),
+            "action_over_raw_p50": round(act_p50 / raw_p50, 2),
+            "target_action_p50_le_2x_raw": act_p50 <= 2 * raw_p50,
+            "target_action_p99_le_2ms": act_p99 <= 2000.0}
+
+
+if __name__ == "__main__" and "--serve" in sys.argv:
+    serve()

@@ -4,20 +4,19 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-GUI    ?= 0
 
-.PHONY: venv demo test test-long bench clean
+.PHONY: venv demo test test-long bench clean lcmtypes
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test]' --config-settings editable_mode=compat
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/rosco demo $(if $(filter 1,$(GUI)),--gui,)
+	$(BIN)/rosco demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
@@ -30,3 +29,7 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build *.egg-info
+
+# Regenerate the committed Python of lcmtypes/*.lcm (tests/test_lcmtypes.py checks it).
+lcmtypes: $(STAMP)
+	cd lcmtypes && rm -f *.py && cd .. && $(BIN)/lcm-gen -p --ppath . $$(ls lcmtypes/*.lcm | sort)

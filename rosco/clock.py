@@ -10,6 +10,7 @@ time instead: a server that is dead stays dead however fast the simulator runs.
 """
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -36,10 +37,15 @@ class Clock:
         self._sim_utime: int | None = None
         self._rtf = 1.0
         self._cond = threading.Condition()
+        self._bus = bus
         if bus is not None and mode != "wall":
             bus.subscribe(SIM_CLOCK_CHANNEL, sim_clock_t, self._on_clock)
 
     def _on_clock(self, msg: sim_clock_t) -> None:
+        if msg.utime < 0 or not math.isfinite(msg.real_time_factor) or msg.real_time_factor < 0:
+            self._bus.log.warning("ignored a sim clock message with utime %d, real-time factor %s",
+                                  msg.utime, msg.real_time_factor)
+            return
         with self._cond:
             if self._sim_utime is None or msg.utime >= self._sim_utime:
                 self._sim_utime = msg.utime

@@ -185,3 +185,36 @@ def test_no_server_is_a_clear_error_not_a_hang(client):
     with pytest.raises(ActionServerUnavailable, match="no server for action 'ping'"):
         client.send_goal(goal(), server_timeout=0.5)
     assert time.monotonic() - started < 2.0
+
+
+def test_a_goal_sent_before_the_server_starts_waits_for_it(processes, client):
+    outcome: list = []
+    sender = threading.Thread(target=lambda: outcome.append(
+        client.call(goal("early bird"), timeout=10, server_timeout=15)))
+    sender.start()
+    start_server(processes)
+    sender.join(20)
+    assert outcome and outcome[0].status is GoalStatus.SUCCEEDED
+    assert outcome[0].result.payload == "early bird"
+
+
+def test_ending_a_goal_twice_is_refused_and_the_first_ending_stands(client, bus):
+    from rosco.actions import ActionServer
+    from rosco.actions.server import InvalidTransition
+
+    errors: list[Exception] = []
+
+    def execute(handle):
+        handle.succeed()
+        try:
+            handle.abort(text="too late")
+        except InvalidTransition as exc:
+            errors.append(exc)
+
+    server = ActionServer(bus, Clock(bus), PING, execute).start()
+    try:
+        handle = client.call(goal(), timeout=5)
+    finally:
+        server.close()
+    assert handle.status is GoalStatus.SUCCEEDED
+    assert errors and "cannot abort a goal that is SUCCEEDED" in str(errors[0])

@@ -188,17 +188,17 @@ class ActionServer:
         self._cancelled_ids = {k: t for k, t in self._cancelled_ids.items()
                                if now - t < REMEMBERED_CANCEL_S}
         return (self._cancelled_ids.pop(handle.id, None) is not None
-                or (handle.stamp != 0 and handle.stamp <= self._last_cancel_stamp))
+                or 0 < handle.stamp <= self._last_cancel_stamp)
 
     def _on_cancel(self, msg: goal_id_t) -> None:
         with self._lock:
-            cancel_all = not msg.id and msg.stamp == 0
+            cancel_all = not msg.id and msg.stamp <= 0
             if msg.id and msg.id not in self._goals:
                 self._cancelled_ids[msg.id] = time.monotonic()
             if msg.stamp > self._last_cancel_stamp:
                 self._last_cancel_stamp = msg.stamp
             for handle in list(self._goals.values()):
-                by_stamp = msg.stamp != 0 and handle.stamp <= msg.stamp
+                by_stamp = msg.stamp > 0 and handle.stamp <= msg.stamp
                 if not handle.is_done and (cancel_all or handle.id == msg.id or by_stamp):
                     self._cancel(handle)
 

@@ -1,0 +1,1 @@
+"""The executive: behaviors as hierarchical state machines on `transitions`, run over LCM."""

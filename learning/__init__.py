@@ -1,0 +1,1 @@
+"""The learner: datasets, classifiers and the practice/classify/retrain actions."""

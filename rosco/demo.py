@@ -1,0 +1,47 @@
+"""`rosco demo` (`make demo`): bring up the default set, show it working, take it down cleanly.
+
+Until the executive and the simulator exist, "working" means: every process of
+the default set runs, an action round trip reaches it, `rosco ps` lists it, and
+Ctrl-C-style shutdown leaves no process behind.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import psutil
+
+from rosco.bus import Bus, lcm_url
+from rosco.clock import Clock
+from rosco.launch.cli import _status_table
+from rosco.launch.handle import launched
+from rosco.ping import ping
+
+PINGS = 5
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("demo", help="launch the default set, show it working, shut it down")
+    p.set_defaults(func=run)
+
+
+def run(_args: argparse.Namespace) -> int:
+    url = lcm_url()
+    print(f"== launching the default process set on {url}", flush=True)
+    with launched("default", lcm_url=url, echo=sys.stdout) as launch:
+        status = launch.wait_running()
+        pids = [p.pid for p in status.processes]
+        print("\n== process table (rosco ps)")
+        print(_status_table(status))
+        print(f"\n== {PINGS} action round trips (rosco ping)")
+        with Bus("rosco-demo", url) as bus:
+            for answer, rtt_ms in ping(bus, Clock(bus), PINGS):
+                print(f"ping: {answer} in {rtt_ms:.2f} ms")
+        print("\n== shutting down (SIGINT to the launcher)", flush=True)
+    code = launch.proc.returncode
+    left = [pid for pid in pids if psutil.pid_exists(pid)]
+    if code != 0 or left:
+        print(f"demo: launcher exited with {code}; processes still alive: {left}", file=sys.stderr)
+        return 1
+    print(f"== clean shutdown: launcher exited 0, none of {len(pids)} process(es) left")
+    return 0

@@ -1,0 +1,38 @@
+"""`rosco demo` and `rosco bench action-latency`, run the way a user runs them."""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+
+def rosco(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rosco.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_demo_launches_pings_and_shuts_down_cleanly():
+    done = rosco("demo")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert re.search(r"diagnostics\s+\d+\s+running", done.stdout)
+    assert len(re.findall(r"ping: 'hello' from diagnostics \(pid \d+\)", done.stdout)) == 5
+    assert "clean shutdown: launcher exited 0" in done.stdout
+
+
+def test_action_latency_benchmark_prints_one_json_object():
+    done = rosco("bench", "action-latency", "--json", "-n", "200")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["n"] == 200
+    for key in ("raw_lcm_rtt_us_p50", "raw_lcm_rtt_us_p99", "action_rtt_us_p50", "action_rtt_us_p99"):
+        assert result[key] > 0
+    assert result["raw_lcm_rtt_us_p50"] <= result["raw_lcm_rtt_us_p99"]
+
+
+def test_bench_without_a_name_lists_the_benchmarks_and_an_unknown_one_is_an_error():
+    listing = rosco("bench")
+    assert listing.returncode == 0 and "action-latency" in listing.stdout
+    unknown = rosco("bench", "nope")
+    assert unknown.returncode == 2
+    assert "no benchmark named 'nope'" in unknown.stderr and "Traceback" not in unknown.stderr

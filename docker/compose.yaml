@@ -1,0 +1,26 @@
+# The default launch set (rosco/launch/default.yaml) as one container per process.
+# tests/test_docker_compose.py keeps the two in step: same process names, same commands,
+# a restart policy that mirrors respawn. Change both together.
+#
+#   docker compose -f docker/compose.yaml up --build
+#
+# Host networking: LCM multicast does not cross Docker bridge networks. ttl=1 lets the set
+# span hosts on one LAN (run some services here, some on another machine).
+name: rosco
+
+x-rosco-service: &rosco-service
+  build:
+    context: ..
+    dockerfile: docker/Dockerfile
+  image: rosco-lcm:latest
+  network_mode: host
+  init: true  # reaps and signals what a process leaves behind, like the launcher does
+  environment:
+    LCM_DEFAULT_URL: "udpm://239.255.76.67:7667?ttl=1"
+    PYTHONUNBUFFERED: "1"
+
+services:
+  diagnostics:
+    <<: *rosco-service
+    command: ["python", "-m", "services.diagnostics"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3

@@ -13,7 +13,7 @@ import psutil
 
 from rosco.bus import Bus, lcm_url
 from rosco.clock import Clock
-from rosco.launch.cli import _status_table
+from rosco.launch.cli import status_table
 from rosco.launch.handle import launched
 from rosco.ping import ping
 
@@ -32,7 +32,7 @@ def run(_args: argparse.Namespace) -> int:
         status = launch.wait_running()
         pids = [p.pid for p in status.processes]
         print("\n== process table (rosco ps)")
-        print(_status_table(status))
+        print(status_table(status))
         print(f"\n== {PINGS} action round trips (rosco ping)")
         with Bus("rosco-demo", url) as bus:
             for answer, rtt_ms in ping(bus, Clock(bus), PINGS):

@@ -24,7 +24,7 @@ import lcmtypes
 from rosco.bus import lcm_url
 from rosco.channels import by_name, types_by_fingerprint
 from rosco.errors import UserError
-from rosco.spy import lcm_tool
+from rosco.paths import lcm_tool
 
 LOG_SYNC_WORD = b"\xed\xa1\xda\x01"  # every LCM log event starts with it, big-endian
 TEXT_LIST_ITEMS = 8  # longer arrays are cut in text output (never in --json)

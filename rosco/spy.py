@@ -16,11 +16,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-import lcm
-
 import lcmtypes
+
 from rosco.bus import lcm_url
 from rosco.errors import UserError
+from rosco.paths import lcm_jar, lcm_tool, rosco_home
 
 JAR_NAME = "rosco_lcmtypes.jar"
 JDK_HINT = ("install one, e.g. on Debian/Ubuntu `sudo apt-get install default-jdk` "
@@ -54,22 +54,6 @@ def spy_classpath(jar: Path) -> str:
     return os.pathsep.join(filter(None, (str(jar), str(lcm_jar()), os.environ.get("CLASSPATH"))))
 
 
-def lcm_tool(name: str) -> Path:
-    """The lcm wheel's own program, not its Python wrapper (which would not pass on our signals)."""
-    path = Path(lcm.__file__).resolve().parent.parent / "bin" / name
-    if not path.is_file():
-        raise UserError(f"{name} not found at {path}; reinstall the `lcm` Python package")
-    return path
-
-
-def lcm_jar() -> Path:
-    """The lcm.jar shipped in the lcm wheel: javac needs it to compile our types, lcm-spy to run."""
-    path = Path(lcm.__file__).resolve().parent.parent / "share" / "java" / "lcm.jar"
-    if not path.is_file():
-        raise UserError(f"lcm.jar not found at {path}; reinstall the `lcm` Python package")
-    return path
-
-
 def build_types_jar(types_dir: Path | None = None, cache_root: Path | None = None) -> Path:
     """The jar of our LCM types, built only when the .lcm files or the lcm version changed.
 
@@ -80,7 +64,7 @@ def build_types_jar(types_dir: Path | None = None, cache_root: Path | None = Non
     sources = sorted(types_dir.glob("*.lcm"))
     if not sources:
         raise UserError(f"no .lcm files in {types_dir}")
-    cache_root = Path(cache_root) if cache_root else _rosco_home() / "cache" / "spy"
+    cache_root = Path(cache_root) if cache_root else rosco_home() / "cache" / "spy"
     final_dir = cache_root / _types_hash(sources)
     jar = final_dir / JAR_NAME
     if jar.is_file():
@@ -111,10 +95,6 @@ def _types_hash(sources: list[Path]) -> str:
     for source in sources:
         digest.update(source.name.encode() + b"\0" + source.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
-
-
-def _rosco_home() -> Path:
-    return Path(os.environ.get("ROSCO_HOME") or Path.home() / ".rosco")
 
 
 def _require_tools(*names: str) -> None:

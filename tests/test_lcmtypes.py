@@ -10,14 +10,14 @@ from pathlib import Path
 import lcmtypes
 import pytest
 from rosco.channels import MAX_CHANNEL_LENGTH, all_channels, types_by_fingerprint
+from rosco.paths import lcm_tool
 
 TYPES_DIR = Path(lcmtypes.__file__).parent
-LCM_GEN = Path(sys.executable).parent / "lcm-gen"
 
 
 def test_regenerating_the_python_types_gives_identical_files(tmp_path: Path):
     sources = sorted(TYPES_DIR.glob("*.lcm"))
-    subprocess.run([str(LCM_GEN), "-p", "--ppath", str(tmp_path), *map(str, sources)], check=True)
+    subprocess.run([str(lcm_tool("lcm-gen")), "-p", "--ppath", str(tmp_path), *map(str, sources)], check=True)
     fresh = sorted(p.name for p in (tmp_path / "lcmtypes").glob("*.py"))
     committed = sorted(p.name for p in TYPES_DIR.glob("*.py"))
     assert fresh == committed, "run `make lcmtypes` and commit the result"

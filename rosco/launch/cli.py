@@ -74,7 +74,7 @@ def run_ps(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([_status_dict(m) for m in launchers], indent=2))
     else:
-        print("\n\n".join(_status_table(m) for m in launchers))
+        print("\n\n".join(status_table(m) for m in launchers))
     return 0
 
 
@@ -94,7 +94,7 @@ def format_uptime(seconds: float) -> str:
     return f"{int(seconds // 3600)}h{int(seconds % 3600 // 60):02d}m"
 
 
-def _status_table(msg: process_status_t) -> str:
+def status_table(msg: process_status_t) -> str:
     header = ("NAME", "PID", "STATE", "RESTARTS", "UPTIME", "REQUIRED")
     rows = [(p.name, str(p.pid) if p.pid else "-", p.state, str(p.restarts),
              format_uptime(p.uptime_s) if p.pid else "-", "yes" if p.required else "no")

@@ -28,6 +28,7 @@ from lcmtypes import process_info_t, process_status_t
 from rosco.bus import DEFAULT_LCM_URL, Bus
 from rosco.errors import UserError
 from rosco.launch.config import LaunchSet, ProcessSpec
+from rosco.paths import rosco_home
 
 STATUS_CHANNEL = "process_status"
 STATUS_PERIOD_S = 1.0
@@ -46,10 +47,6 @@ STARTING, RUNNING, RESPAWNING, EXITED, STOPPED = "starting", "running", "respawn
 def set_lcm_url(flag: str | None, file_url: str | None) -> str:
     """One URL for the whole set: --lcm-url, else $LCM_DEFAULT_URL, else the file's, else LCM's."""
     return flag or os.environ.get("LCM_DEFAULT_URL") or file_url or DEFAULT_LCM_URL
-
-
-def rosco_home() -> Path:
-    return Path(os.environ.get("ROSCO_HOME") or Path.home() / ".rosco").expanduser()
 
 
 def new_log_dir(set_name: str) -> Path:

@@ -1,0 +1,1 @@
+"""Mechanism kinds of the simulated home, one module each (see sim_bridge.world)."""

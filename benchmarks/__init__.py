@@ -4,4 +4,5 @@
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "action-latency": ("benchmarks.action_latency",
                        "raw LCM ping-pong vs. no-op action round trip between two processes"),
+    "sim": ("benchmarks.sim", "raw PyBullet vs. the full sim bridge (real-time factors), snapshot cost"),
 }

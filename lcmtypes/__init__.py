@@ -29,6 +29,13 @@ from .point_cloud_t import point_cloud_t as point_cloud_t
 from .tactile_t import tactile_t as tactile_t
 from .accelerometer_t import accelerometer_t as accelerometer_t
 from .gripper_state_t import gripper_state_t as gripper_state_t
+from .empty_t import empty_t as empty_t
+from .snapshot_goal_t import snapshot_goal_t as snapshot_goal_t
+from .snapshot_result_t import snapshot_result_t as snapshot_result_t
+from .reset_robot_goal_t import reset_robot_goal_t as reset_robot_goal_t
+from .reset_robot_result_t import reset_robot_result_t as reset_robot_result_t
+from .mechanism_state_t import mechanism_state_t as mechanism_state_t
+from .ground_truth_t import ground_truth_t as ground_truth_t
 from .process_info_t import process_info_t as process_info_t
 from .process_status_t import process_status_t as process_status_t
 from .node_status_t import node_status_t as node_status_t

@@ -17,6 +17,9 @@ from typing import Any, Callable, Protocol
 import lcm
 
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+# Images are compressed but still span many datagrams; a large kernel receive
+# buffer keeps a burst of fragments from being dropped (LCM drops the whole message).
+RECV_BUF_BYTES = 4 * 1024 * 1024
 
 
 class LcmMessage(Protocol):
@@ -73,7 +76,7 @@ class Bus:
         self.name = name
         self.url = lcm_url(url)
         self.log = logging.getLogger(f"rosco.{name}")
-        self._lc = lcm.LCM(self.url)
+        self._lc = lcm.LCM(_with_receive_buffer(self.url))
         self._warn = RateLimitedWarning(self.log)
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
@@ -150,6 +153,12 @@ class Bus:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _with_receive_buffer(url: str) -> str:
+    if not url.startswith("udpm://") or "recv_buf_size" in url:
+        return url
+    return f"{url}{'&' if '?' in url else '?'}recv_buf_size={RECV_BUF_BYTES}"
 
 
 def _exact(channel: str) -> str:

@@ -71,11 +71,62 @@ BENCH_NOOP = ActionSpec("bench_noop", lcmtypes.ping_goal_t, lcmtypes.ping_feedba
                         lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
                         description="no-op action of `rosco bench action-latency`")
 
-ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP)
+SNAPSHOT = ActionSpec("camera/snapshot", lcmtypes.snapshot_goal_t, lcmtypes.empty_t,
+                      lcmtypes.snapshot_result_t, server="sim_bridge", clients=("perception",),
+                      description="one RGB(-D) snapshot with camera info and camera pose")
+RESET_ROBOT = ActionSpec("sim/reset_robot", lcmtypes.reset_robot_goal_t, lcmtypes.empty_t,
+                         lcmtypes.reset_robot_result_t, server="sim_bridge",
+                         clients=("experiments", "tests"),
+                         description="EVALUATION ONLY: put the robot at a (random) start pose")
+
+ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT)
+
+# The sim bridge's nominal rates, in sim time.
+PHYSICS_HZ = 240.0
+JOINT_STATES_HZ = 120.0
+ODOM_HZ = 50.0
+LASER_HZ = 20.0
+TACTILE_HZ = 25.0
+ACCEL_HZ = 120.0
+GRIPPER_STATE_HZ = 50.0
+GROUND_TRUTH_HZ = 10.0
 
 TOPICS: tuple[Channel, ...] = (
-    Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", 1000.0, ("every process",),
-            "sim time; every process's clock follows it when present"),
+    Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", PHYSICS_HZ, ("every process",),
+            "sim time, every physics step; every process's clock follows it when present"),
+    Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ, ("arm", "gripper"),
+            "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps"),
+    Channel("base/odom", lcmtypes.odometry_t, "sim_bridge", ODOM_HZ, ("base",),
+            "wheel odometry (drifts), odom -> base_footprint"),
+    Channel("base/scan", lcmtypes.laser_scan_t, "sim_bridge", LASER_HZ, ("base",),
+            "base laser: 640 beams over +-2.2689 rad, 0.08-10 m"),
+    Channel("camera/head_rgb", lcmtypes.compressed_image_t, "sim_bridge", None, ("perception",),
+            "head RGB stream (JPEG), at --stream-hz (off by default)"),
+    Channel("camera/head_depth", lcmtypes.compressed_image_t, "sim_bridge", None, ("perception",),
+            "head depth stream (16-bit PNG, mm), at --stream-hz (off by default)"),
+    Channel("gripper/left/tactile", lcmtypes.tactile_t, "sim_bridge", TACTILE_HZ, ("gripper",),
+            "left fingertip pressure arrays, 2 x 22 cells"),
+    Channel("gripper/right/tactile", lcmtypes.tactile_t, "sim_bridge", TACTILE_HZ, ("gripper",),
+            "right fingertip pressure arrays, 2 x 22 cells"),
+    Channel("gripper/left/accel", lcmtypes.accelerometer_t, "sim_bridge", ACCEL_HZ, ("gripper",),
+            "left gripper accelerometer, palm frame, gravity included"),
+    Channel("gripper/right/accel", lcmtypes.accelerometer_t, "sim_bridge", ACCEL_HZ, ("gripper",),
+            "right gripper accelerometer, palm frame, gravity included"),
+    Channel("gripper/left/state", lcmtypes.gripper_state_t, "sim_bridge", GRIPPER_STATE_HZ, ("gripper",),
+            "left gripper gap, effort, stalled"),
+    Channel("gripper/right/state", lcmtypes.gripper_state_t, "sim_bridge", GRIPPER_STATE_HZ, ("gripper",),
+            "right gripper gap, effort, stalled"),
+    Channel("joint_command", lcmtypes.joint_command_t, "arm", None, ("sim_bridge",),
+            "position targets with velocity and maximum effort, any arm/torso/head joints"),
+    Channel("base/cmd_vel", lcmtypes.twist_t, "base", None, ("sim_bridge",),
+            "base velocity in the base frame; stops after 0.2 s without a command"),
+    Channel("gripper/command", lcmtypes.gripper_command_t, "gripper", None, ("sim_bridge",),
+            "gripper gap (m) with a maximum effort (N)"),
+    Channel("run_stop", lcmtypes.run_stop_t, "operator", None, ("sim_bridge",),
+            "engaged: every joint holds and the base stops until released"),
+    Channel("sim/ground_truth", lcmtypes.ground_truth_t, "sim_bridge", GROUND_TRUTH_HZ,
+            ("tests", "experiments"),
+            "EVALUATION ONLY: true robot pose and mechanism states; no service may read it"),
     Channel("process_status", lcmtypes.process_status_t, "launcher", 1.0, ("rosco ps",),
             "table of the launched processes"),
     Channel("bench/ping", lcmtypes.ping_goal_t, "rosco bench", None, ("rosco bench",),

@@ -1,0 +1,68 @@
+"""Speed of the simulator: raw PyBullet vs. the full bridge, and camera snapshot cost.
+
+raw_pybullet_rtf: the default home and the PR2 stepping at the bridge's physics rate with
+nothing else. bridge_rtf: the bridge itself, in this process, with every default publisher
+(on a private LCM port) and its servo loops, no camera streaming, run as fast as it can.
+"""
+from __future__ import annotations
+
+import os
+import random
+import threading
+import time
+
+import numpy as np
+import pybullet as p
+
+from rosco.bus import Bus
+from rosco.channels import PHYSICS_HZ
+from sim_bridge import robot
+from sim_bridge.bridge import SimBridge
+from sim_bridge.world import Home
+
+DEFAULT_SIM_SECONDS = 10.0
+SNAPSHOTS = 3
+
+
+def _raw_rtf(sim_seconds: float) -> float:
+    client = p.connect(p.DIRECT)
+    try:
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        p.setTimeStep(1.0 / PHYSICS_HZ, physicsClientId=client)
+        Home(client, "default")
+        robot.load_pr2(client)
+        steps = int(sim_seconds * PHYSICS_HZ)
+        start = time.perf_counter()
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=client)
+        return sim_seconds / (time.perf_counter() - start)
+    finally:
+        p.disconnect(client)
+
+
+def run(n: int | None = None, quiet: bool = False) -> dict:
+    sim_seconds = float(n) if n else DEFAULT_SIM_SECONDS
+    url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
+    raw = _raw_rtf(sim_seconds)
+    with Bus("bench-sim", url) as bus:
+        bridge = SimBridge(bus)
+        try:
+            start = time.perf_counter()
+            bridge.run(threading.Event(), rtf=None, duration_s=sim_seconds)
+            bridge_rtf = sim_seconds / (time.perf_counter() - start)
+            timings = {}
+            for camera_name, key in (("head_rgbd", "rgbd_640_ms"), ("head_hires", "hires_ms")):
+                samples, sizes = [], []
+                for _ in range(SNAPSHOTS):
+                    t0 = time.perf_counter()
+                    shot = bridge.snapshot(camera_name, with_depth=camera_name == "head_rgbd")
+                    samples.append((time.perf_counter() - t0) * 1e3)
+                    sizes.append(shot.rgb.size + (shot.depth.size if shot.has_depth else 0))
+                timings[key] = round(float(np.median(samples)), 1)
+                timings[key.replace("_ms", "_bytes")] = int(np.median(sizes))
+        finally:
+            bridge.close()
+    return {"benchmark": "sim", "sim_seconds": sim_seconds, "physics_hz": PHYSICS_HZ,
+            "raw_pybullet_rtf": round(raw, 2), "bridge_rtf": round(bridge_rtf, 2),
+            "bridge_over_raw": round(bridge_rtf / raw, 2), **timings,
+            "target_bridge_ge_0_8_raw": bridge_rtf >= 0.8 * raw, "target_bridge_ge_5x": bridge_rtf >= 5.0}

@@ -1,0 +1,53 @@
+"""`python -m sim_bridge`: the simulated PR2 and home as a process of the launch set."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from rosco.errors import UserError
+from rosco.process import ProcessContext
+from sim_bridge.bridge import SimBridge
+
+
+def parse_rtf(text: str) -> float | None:
+    if text == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--rtf takes a number > 0 or 'max', not {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"--rtf must be > 0 (or 'max'), got {value}")
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sim_bridge", description=__doc__)
+    parser.add_argument("--home", default="default", help="home name (sim_bridge/homes/NAME) or home.yaml path")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    parser.add_argument("--rtf", type=parse_rtf, default=1.0, help="real-time factor, or 'max' (default 1)")
+    parser.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    parser.add_argument("--stream-hz", type=float, default=0.0,
+                        help="stream the head RGB-D camera at this sim rate (default 0: snapshots only)")
+    parser.add_argument("--start-room", help="start at a random collision-free pose in this room")
+    args = parser.parse_args(argv)
+    ctx = ProcessContext("sim_bridge")
+    try:
+        bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
+                           stream_hz=args.stream_hz, start_room=args.start_room)
+    except UserError as err:
+        print(f"sim_bridge: error: {err}", file=sys.stderr)
+        return 2
+    ctx.bus.start()
+    ctx.log.info("simulating home '%s' at %s x real time on %s", bridge.home.name,
+                 "max" if args.rtf is None else f"{args.rtf:g}", ctx.bus.url)
+    try:
+        bridge.run(ctx.stop, rtf=args.rtf)
+    finally:
+        bridge.close()
+        ctx.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,122 @@
+"""The PR2 grippers: gap commands with a maximum effort, and their sensors.
+
+Fingertip pressure comes from the contact forces on each fingertip, spread over the 22
+cells of the reference layout, on top of a per-cell baseline and noise (a real array never
+reads zero). The accelerometer measures the palm's proper acceleration (gravity included)
+in the palm frame, so a bump or a tug shows in it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+FINGER_TRAVEL_M = 0.045          # per finger; gap = sum, 0 .. 0.09 m
+DEFAULT_EFFORT_N = 50.0
+MAX_EFFORT_N = 100.0
+STALL_SPEED_MPS = 0.002
+STALL_ERROR_M = 0.002
+STALL_AFTER_S = 0.15
+CELL_SPREAD_M = 0.004            # a contact loads the cells within a few mm of it
+PRESSURE_NOISE_N = 0.02
+BASELINE_MAX_N = 0.3
+ACCEL_NOISE_MPS2 = 0.05
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass
+class GripperLinks:
+    side: str
+    finger_joints: tuple[int, int]       # l, r finger joint indices
+    fingertips: tuple[int, int]          # l, r fingertip link indices
+    palm: int                            # accelerometer link index
+
+
+@dataclass
+class Gripper:
+    """One gripper's command, finger servo, and sensor models."""
+
+    client: int
+    body: int
+    links: GripperLinks
+    cells: tuple[np.ndarray, np.ndarray]  # (22, 3) cell centres in each fingertip's link frame
+    rng: np.random.Generator
+    target_gap: float = 0.09
+    effort: float = DEFAULT_EFFORT_N
+    stalled: bool = False
+    _stall_time: float = 0.0
+    _baseline: np.ndarray = field(default=None)
+    _last_velocity: np.ndarray | None = None
+    acceleration: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 9.81]))
+
+    def __post_init__(self) -> None:
+        self._baseline = self.rng.uniform(0.0, BASELINE_MAX_N, size=(2, len(self.cells[0])))
+
+    def command(self, gap: float, max_effort: float) -> None:
+        self.target_gap = float(np.clip(gap, 0.0, 2 * FINGER_TRAVEL_M))
+        self.effort = float(np.clip(max_effort if max_effort > 0 else DEFAULT_EFFORT_N, 0.0, MAX_EFFORT_N))
+
+    def hold(self) -> None:
+        self.target_gap = self.gap()
+
+    def finger_states(self) -> list[tuple]:
+        return p.getJointStates(self.body, list(self.links.finger_joints), physicsClientId=self.client)
+
+    def gap(self) -> float:
+        return float(sum(s[0] for s in self.finger_states()))
+
+    def applied_effort(self) -> float:
+        return float(max(abs(s[3]) for s in self.finger_states()))
+
+    def step(self, dt: float) -> None:
+        """Finger servo (each finger half the gap, bounded force), stall detection, accelerometer."""
+        half = self.target_gap / 2
+        p.setJointMotorControlArray(self.body, list(self.links.finger_joints), p.POSITION_CONTROL,
+                                    targetPositions=[half, half], forces=[self.effort, self.effort],
+                                    positionGains=[0.3, 0.3], physicsClientId=self.client)
+        states = self.finger_states()
+        error = abs(sum(s[0] for s in states) - self.target_gap)
+        moving = max(abs(s[1]) for s in states) > STALL_SPEED_MPS
+        self._stall_time = self._stall_time + dt if (error > STALL_ERROR_M and not moving) else 0.0
+        self.stalled = self._stall_time >= STALL_AFTER_S
+        self._update_accelerometer(dt)
+
+    def _update_accelerometer(self, dt: float) -> None:
+        state = p.getLinkState(self.body, self.links.palm, computeLinkVelocity=1,
+                               physicsClientId=self.client)
+        velocity = np.array(state[6])
+        if self._last_velocity is not None:
+            world_accel = (velocity - self._last_velocity) / dt - GRAVITY
+            rotation = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            self.acceleration = rotation.T @ world_accel
+        self._last_velocity = velocity
+
+    def measured_acceleration(self) -> np.ndarray:
+        return self.acceleration + self.rng.normal(0, ACCEL_NOISE_MPS2, 3)
+
+    def pressures(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-cell force (N) on the l and r fingertips, baseline and noise included."""
+        out = []
+        for k, (tip, cells) in enumerate(zip(self.links.fingertips, self.cells)):
+            forces = np.zeros(len(cells))
+            state = p.getLinkState(self.body, tip, physicsClientId=self.client)
+            inv_pos, inv_quat = p.invertTransform(state[4], state[5])
+            for contact in p.getContactPoints(bodyA=self.body, linkIndexA=tip, physicsClientId=self.client):
+                local, _ = p.multiplyTransforms(inv_pos, inv_quat, contact[5], [0, 0, 0, 1])
+                d2 = np.sum((cells - np.array(local)) ** 2, axis=1)
+                weights = np.exp(-d2 / (2 * CELL_SPREAD_M ** 2))
+                if weights.sum() > 1e-6:
+                    forces += contact[9] * weights / weights.sum()
+            out.append(forces + self._baseline[k] + self.rng.normal(0, PRESSURE_NOISE_N, len(forces)))
+        return out[0], out[1]
+
+    def held_body(self, graspable: dict[int, str]) -> str:
+        """The graspable body both fingertips touch, if any (ground truth)."""
+        touched = []
+        for tip in self.links.fingertips:
+            bodies = {c[2] for c in p.getContactPoints(bodyA=self.body, linkIndexA=tip,
+                                                        physicsClientId=self.client)}
+            touched.append(bodies)
+        both = touched[0] & touched[1]
+        return next((graspable[b] for b in both if b in graspable), "")

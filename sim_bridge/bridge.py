@@ -26,7 +26,7 @@ from lcmtypes import (accelerometer_t, compressed_image_t, gripper_command_t,
                       snapshot_result_t, tactile_t, twist_t)
 
 from rosco.actions import ActionServer, ServerGoalHandle
-from rosco.bus import Bus
+from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import (ACCEL_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ, JOINT_STATES_HZ,
                             LASER_HZ, ODOM_HZ, PHYSICS_HZ, RESET_ROBOT, SNAPSHOT, TACTILE_HZ)
 from rosco.clock import SIM_CLOCK_CHANNEL, Clock
@@ -103,6 +103,7 @@ class SimBridge:
             ("tactile", TACTILE_HZ), ("accel", ACCEL_HZ), ("gripper_state", GRIPPER_STATE_HZ),
             ("ground_truth", GROUND_TRUTH_HZ), ("stream", stream_hz))}
         self._servers: list[ActionServer] = []
+        self._warn = RateLimitedWarning(log)
         if bus is not None:
             self._connect(bus)
 
@@ -160,12 +161,13 @@ class SimBridge:
 
     # -- LCM ------------------------------------------------------------------
     def _connect(self, bus: Bus) -> None:
-        bus.subscribe("joint_command", joint_command_t, lambda m: self._inbox.append(
-            lambda: self._on_joint_command(m)))
-        bus.subscribe("base/cmd_vel", twist_t, lambda m: self._inbox.append(
-            lambda: self.base.command(m.linear[0], m.linear[1], m.angular[2], self.sim_time)))
-        bus.subscribe("gripper/command", gripper_command_t, lambda m: self._inbox.append(
-            lambda: self._on_gripper_command(m)))
+        # Handlers run on the LCM thread: they check a command and queue it for the physics thread.
+        bus.subscribe("joint_command", joint_command_t, self._queue_checked(_joint_command_problem,
+                                                                             self._on_joint_command))
+        bus.subscribe("base/cmd_vel", twist_t, self._queue_checked(_twist_problem, lambda m: self.base.command(
+            m.linear[0], m.linear[1], m.angular[2], self.sim_time)))
+        bus.subscribe("gripper/command", gripper_command_t, self._queue_checked(_gripper_problem,
+                                                                                self._on_gripper_command))
         bus.subscribe("run_stop", run_stop_t, lambda m: self._inbox.append(lambda: self.set_run_stop(m.engaged)))
         clock = Clock(bus)  # hears its own sim clock, so its actions are stamped in sim time
         self._servers = [
@@ -173,6 +175,16 @@ class SimBridge:
                          policy="queue").start(),
             ActionServer(bus, clock, RESET_ROBOT, self._execute_reset, policy="queue").start(),
         ]
+
+    def _queue_checked(self, problem: Callable[[Any], str | None],
+                       apply: Callable[[Any], None]) -> Callable[[Any], None]:
+        def handler(msg: Any) -> None:
+            why = problem(msg)
+            if why:
+                self._warn.warn(why.split(":")[0], f"ignored a command: {why}")
+            else:
+                self._inbox.append(lambda: apply(msg))
+        return handler
 
     def close(self) -> None:
         for server in self._servers:
@@ -395,6 +407,30 @@ class SimBridge:
         msg.camera_pose.position, msg.camera_pose.orientation = list(xyz), list(quat)
         msg.data, msg.size = data, len(data)
         return msg
+
+
+def _finite(values: Any) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _joint_command_problem(msg: joint_command_t) -> str | None:
+    if not (len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.max_effort) == msg.n):
+        return "joint_command: name, position, velocity and max_effort must all have n entries"
+    if not (_finite(msg.position) and _finite(msg.velocity) and _finite(msg.max_effort)):
+        return "joint_command: a position, velocity or effort is not a finite number"
+    return None
+
+
+def _twist_problem(msg: twist_t) -> str | None:
+    if not (_finite(msg.linear) and _finite(msg.angular)):
+        return "base/cmd_vel: a velocity is not a finite number"
+    return None
+
+
+def _gripper_problem(msg: gripper_command_t) -> str | None:
+    if not (math.isfinite(msg.gap) and math.isfinite(msg.max_effort)):
+        return "gripper/command: gap or max_effort is not a finite number"
+    return None
 
 
 def _validate_snapshot(goal: snapshot_goal_t) -> str | None:

@@ -1,67 +1,115 @@
 """Garbage on every channel a process listens to is dropped with a warning; the process lives on."""
 from __future__ import annotations
 
+import math
 import random
 import subprocess
 import threading
+from dataclasses import dataclass
+from typing import Callable
 
-from lcmtypes import action_goal_t, ping_goal_t, process_status_t, tactile_t
+import pytest
+from lcmtypes import (action_goal_t, joint_command_t, joint_state_t, ping_goal_t, process_status_t,
+                      snapshot_goal_t, tactile_t, twist_t)
 
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.channels import PING, subscribed_by
+from rosco.channels import PING, SNAPSHOT, ActionSpec, subscribed_by
 from rosco.clock import Clock
 from tests.support import wait_for
 
 
-def garbage(rng: random.Random, fingerprint_of: list[bytes]) -> list[bytes]:
-    """Random bytes, truncated valid messages, and other types' messages."""
-    out = [b"", bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 300)))]
-    for valid in fingerprint_of:
-        out.append(valid[: rng.randrange(8, max(9, len(valid)))])   # right type, cut short
-        out.append(valid[:8] + b"\xff" * 16)                           # right type, absurd lengths
+def garbage(rng: random.Random, channel_type: type) -> list[bytes]:
+    """Random bytes, truncated or absurd messages of the right type, and other types' messages."""
+    valid = channel_type().encode()
     other = tactile_t()
     other.side = "left"
-    out.append(other.encode())
-    out.append(process_status_t().encode())
-    return out
+    return [b"", bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 300))),
+            valid[: rng.randrange(8, max(9, len(valid)))], valid[:8] + b"\xff" * 16,
+            other.encode(), process_status_t().encode()]
 
 
-def valid_samples(channel_type: type) -> list[bytes]:
-    return [channel_type().encode()]
+def nonsense_commands() -> list[tuple[str, bytes]]:
+    """Well-formed commands with values no robot should act on."""
+    joints = joint_command_t()
+    joints.n, joints.name = 1, ["l_shoulder_pan_joint"]
+    joints.position, joints.velocity, joints.max_effort = [math.nan], [0.0], [1.0]
+    short = joint_command_t()
+    short.n, short.name, short.position = 2, ["a", "b"], [0.0, 0.0]
+    short.velocity, short.max_effort = [0.0, 0.0], [0.0, 0.0]
+    short_bytes = bytearray(short.encode())
+    twist = twist_t()
+    twist.linear = [math.inf, 0.0, 0.0]
+    return [("joint_command", joints.encode()), ("joint_command", bytes(short_bytes)),
+            ("base/cmd_vel", twist.encode())]
 
 
-def test_every_subscribed_channel_survives_fuzzing(processes):
-    server = processes.python("-m", "services.diagnostics", stderr=subprocess.PIPE, text=True)
+@dataclass
+class Target:
+    process: str
+    args: list[str]
+    action: ActionSpec
+    goal: Callable[[], object]
+    check: Callable[[object], bool]
+
+
+def ping_goal() -> ping_goal_t:
+    goal = ping_goal_t()
+    goal.payload = "still alive?"
+    return goal
+
+
+def snapshot_goal() -> snapshot_goal_t:
+    goal = snapshot_goal_t()
+    goal.camera = "head_rgbd"
+    return goal
+
+
+TARGETS = [
+    Target("diagnostics", ["-m", "services.diagnostics"], PING, ping_goal,
+           lambda result: result.payload == "still alive?"),
+    Target("sim_bridge", ["-m", "sim_bridge", "--rtf", "1.0"], SNAPSHOT, snapshot_goal,
+           lambda result: result.rgb.size > 0),
+]
+
+
+@pytest.mark.parametrize("target", TARGETS, ids=lambda t: t.process)
+def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
+    proc = processes.python(*target.args, stderr=subprocess.PIPE, text=True)
     stderr_lines: list[str] = []
-    reader = threading.Thread(target=lambda: stderr_lines.extend(server.stderr), daemon=True)
+    reader = threading.Thread(target=lambda: stderr_lines.extend(proc.stderr), daemon=True)
     reader.start()
     rng = random.Random(1234)
+    channels = subscribed_by(target.process)
+    assert channels, f"the registry lists no channel that {target.process} subscribes to"
     with Bus("fuzzer") as bus:
-        client = ActionClient(bus, Clock(bus), PING)
-        assert client.wait_for_server(10), "diagnostics never came up"
-        targets = subscribed_by("diagnostics") + PING.channels()  # server side and client side
+        client = ActionClient(bus, Clock(bus), target.action)
+        assert client.wait_for_server(30), f"{target.process} never came up"
         for _ in range(5):
-            for channel in targets:
-                for data in garbage(rng, valid_samples(channel.type)):
+            for channel in channels + target.action.channels():
+                for data in garbage(rng, channel.type):
                     bus.publish_raw(channel.name, data)
-        # A well-formed envelope whose payload is not a ping goal is rejected, not fatal.
+        for name, data in nonsense_commands():
+            bus.publish_raw(name, data)
+        # A well-formed envelope whose payload is not the action's goal is rejected, not fatal.
         bad_payload = action_goal_t()
         bad_payload.goal_id.id, bad_payload.server_id = "bad-payload", client.live_server()
         bad_payload.goal = b"\x00" * 12
         bad_payload.size = len(bad_payload.goal)
-        bus.publish(PING.channel("goal"), bad_payload)
+        bus.publish(target.action.channel("goal"), bad_payload)
 
-        goal = ping_goal_t()
-        goal.payload = "still alive?"
-        handle = client.call(goal, timeout=5)
-        assert handle.status is GoalStatus.SUCCEEDED and handle.result.payload == "still alive?"
+        handle = client.call(target.goal(), timeout=30)
+        assert handle.status is GoalStatus.SUCCEEDED and target.check(handle.result)
+        if target.process == "sim_bridge":
+            states: list[joint_state_t] = []
+            bus.subscribe("joint_states", joint_state_t, states.append)
+            assert wait_for(lambda: len(states) > 10, 10)
+            assert all(math.isfinite(q) for q in states[-1].position), "a bad command reached the physics"
         client.close()
-    assert server.poll() is None, "the fuzzed process died"
+    assert proc.poll() is None, f"the fuzzed {target.process} died"
     processes.stop_all()
     reader.join(5)
-    for channel in subscribed_by("diagnostics"):
-        assert wait_for(lambda: any(f"channel '{channel.name}'" in line for line in stderr_lines), 1), \
-            f"no warning named {channel.name}"
+    for channel in channels:
+        assert any(f"channel '{channel.name}'" in line for line in stderr_lines), f"no warning named {channel.name}"
     warnings = [line for line in stderr_lines if "dropped a message" in line]
-    assert len(warnings) <= 2 * len(targets), "warnings are not rate-limited"
+    assert len(warnings) <= 2 * len(channels + target.action.channels()), "warnings are not rate-limited"

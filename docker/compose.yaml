@@ -20,6 +20,10 @@ x-rosco-service: &rosco-service
     PYTHONUNBUFFERED: "1"
 
 services:
+  sim_bridge:
+    <<: *rosco-service
+    command: ["python", "-m", "sim_bridge", "--rtf", "1.0"]
+    restart: "no"  # required: true; its exit stops the set
   diagnostics:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]

@@ -194,9 +194,10 @@ def test_bad_file_starts_nothing(tmp_path: Path) -> None:
 
 def test_default_set_checks_ok(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["launch", "--check", "default"]) == 0
-    assert capsys.readouterr().out.startswith("ok: 1 processes")
-    spec = load_launch_set("default").process("diagnostics")
-    assert spec.module == "services.diagnostics"
+    default = load_launch_set("default")
+    assert capsys.readouterr().out.startswith(f"ok: {len(default.processes)} processes")
+    assert default.process("diagnostics").module == "services.diagnostics"
+    assert default.process("sim_bridge").required
 
 
 def test_unknown_set_name_is_a_user_error() -> None:

@@ -1,11 +1,16 @@
 # The default process set: `rosco launch default` (and docker/compose.yaml mirrors it).
 #
-# diagnostics answers `rosco ping`. It respawns rather than being required: a crash of a
-# health-check server should be visible in `rosco ps` (restarts) and repaired, not take the
-# rest of the set down with it.
+# sim_bridge is the robot's hardware: without it nothing else means anything, so it is
+# required (its exit stops the set). diagnostics answers `rosco ping`; it respawns rather
+# than being required: a crash of a health-check server should be visible in `rosco ps`
+# (restarts) and repaired, not take the rest of the set down with it.
 name: default
 shutdown_timeout: 5
 processes:
+  - name: sim_bridge
+    module: sim_bridge
+    args: ["--rtf", "1.0"]
+    required: true
   - name: diagnostics
     module: services.diagnostics
     respawn: true

@@ -1,7 +1,8 @@
 """Speed of the simulator: raw PyBullet vs. the full bridge, and camera snapshot cost.
 
 raw_pybullet_rtf: the default home and the PR2 stepping at the bridge's physics rate with
-nothing else. bridge_rtf: the bridge itself, in this process, with every default publisher
+nothing else (the robot held where the bridge holds it: its base by a constraint, its joints
+by PyBullet motors, so neither run compares a resting, sleeping robot with a working one). bridge_rtf: the bridge itself, in this process, with every default publisher
 (on a private LCM port) and its servo loops, no camera streaming, run as fast as it can.
 """
 from __future__ import annotations
@@ -29,8 +30,17 @@ def _raw_rtf(sim_seconds: float) -> float:
     try:
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setTimeStep(1.0 / PHYSICS_HZ, physicsClientId=client)
-        Home(client, "default")
-        robot.load_pr2(client)
+        home = Home(client, "default")
+        start = home.spec["robot_start"]["default"]["xyz"]
+        pr2 = robot.load_pr2(client, (start[0], start[1], 0.0))
+        hold = p.createConstraint(pr2.body_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                                  [start[0], start[1], 0.0], physicsClientId=client)
+        p.changeConstraint(hold, maxForce=3000.0, physicsClientId=client)
+        joints = [pr2.joint_index[n] for n in pr2.movable_joints]
+        limits = robot.joint_limits()
+        p.setJointMotorControlArray(pr2.body_id, joints, p.POSITION_CONTROL, targetPositions=[0.0] * len(joints),
+                                    forces=[limits[n].effort for n in pr2.movable_joints],
+                                    physicsClientId=client)
         steps = int(sim_seconds * PHYSICS_HZ)
         start = time.perf_counter()
         for _ in range(steps):

@@ -63,6 +63,7 @@ class HolonomicBase:
                                 1 + rng.normal(0, ODOM_YAW_SCALE_SIGMA)])
         self.odom = Pose2D()
         self._target = start
+        self._parked = False
         self._last_true = self.true_pose()
 
     def true_pose(self) -> Pose2D:
@@ -86,6 +87,7 @@ class HolonomicBase:
         self._command[:] = 0.0
         self.odom = Pose2D()
         self._target = self._last_true = pose
+        self._parked = False
 
     def step(self, dt: float, sim_time: float, halted: bool) -> None:
         """One physics step: watchdog, velocity and acceleration limits, then drive."""
@@ -101,6 +103,9 @@ class HolonomicBase:
         else:
             limit = np.array([LINEAR_ACCEL_MPS2, LINEAR_ACCEL_MPS2, ANGULAR_ACCEL_RPS2]) * dt
             self.velocity += np.clip(wanted - self.velocity, -limit, limit)
+        if not self.velocity.any() and self._parked:
+            return  # at rest and the constraint already holds it where it is
+        self._parked = not self.velocity.any()
         target, pose = self._target, self.true_pose()
         c, s = math.cos(target.yaw), math.sin(target.yaw)
         vx, vy, wz = self.velocity

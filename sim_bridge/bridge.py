@@ -1,6 +1,7 @@
 """The sim bridge process: the PR2's "hardware" in a simulated home, over LCM only.
 
-One physics thread owns PyBullet. LCM handlers never touch it: they queue commands and
+One physics thread owns PyBullet; it ticks at CONTROL_HZ, each tick stepping the physics
+(and PyBullet's joint motors: the servo loops) at PHYSICS_HZ. LCM handlers never touch it: they queue commands and
 requests, which the physics thread applies between steps. So a real-robot bridge could
 replace this process without any other process noticing. Time is the simulator's own: it
 publishes the sim clock every physics step and paces itself to `rtf` x real time (or as fast
@@ -27,8 +28,9 @@ from lcmtypes import (accelerometer_t, compressed_image_t, gripper_command_t,
 
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
-from rosco.channels import (ACCEL_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ, JOINT_STATES_HZ,
-                            LASER_HZ, ODOM_HZ, PHYSICS_HZ, RESET_ROBOT, SNAPSHOT, TACTILE_HZ)
+from rosco.channels import (ACCEL_HZ, CONTROL_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ,
+                            JOINT_STATES_HZ, LASER_HZ, ODOM_HZ, PHYSICS_HZ, RESET_ROBOT, SNAPSHOT,
+                            TACTILE_HZ)
 from rosco.clock import SIM_CLOCK_CHANNEL, Clock
 from rosco.errors import UserError
 from sim_bridge import camera, robot
@@ -41,10 +43,12 @@ from sim_bridge.world import Home
 
 log = logging.getLogger("rosco.sim_bridge")
 SIDES = ("left", "right")
-# The PR2's arms are spring-counterbalanced; the head is light. Their links' weight is cancelled.
-COUNTERBALANCED_PREFIXES = ("l_shoulder", "l_upper_arm", "l_elbow", "l_forearm", "l_wrist", "l_gripper",
-                            "r_shoulder", "r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper",
-                            "head_")
+# The PR2's arms are spring-counterbalanced. The weight of the links that load a horizontal
+# joint axis is cancelled (links under 0.5 kg are left to the motors; the pan links turn
+# about vertical axes and need no help).
+COUNTERBALANCED_LINKS = tuple(f"{s}_{link}" for s in "lr" for link in (
+    "shoulder_lift_link", "upper_arm_link", "elbow_flex_link", "forearm_link", "wrist_flex_link",
+    "gripper_palm_link")) + ("head_tilt_link",)
 FINGERTIP_FRICTION = 1.5
 START_CLEARANCE_M = 0.05
 RANDOM_START_TRIES = 200
@@ -65,7 +69,7 @@ class Schedule:
 
     def __init__(self, hz: float) -> None:
         self.period = 1.0 / hz if hz > 0 else math.inf
-        self.next = 0.0
+        self.next = 0.0 if hz > 0 else math.inf
 
     def due(self, now: float) -> bool:
         if now + 1e-9 < self.next:
@@ -75,16 +79,17 @@ class Schedule:
 
 
 class SimBridge:
-    """The PR2 in its home, stepped at PHYSICS_HZ, talking over `bus`."""
+    """The PR2 in its home, ticking at CONTROL_HZ (physics at PHYSICS_HZ), talking over `bus`."""
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
                  stream_hz: float = 0.0, start_room: str | None = None) -> None:
         self.bus = bus
-        self.dt = 1.0 / PHYSICS_HZ
+        self.dt = 1.0 / CONTROL_HZ
         self.rng = np.random.default_rng(seed)
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
-        p.setTimeStep(self.dt, physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=round(PHYSICS_HZ / CONTROL_HZ),
+                                    physicsClientId=self.client)
         self.home = Home(self.client, home, seed)
         start = self._default_start()
         self.pr2 = robot.load_pr2(self.client, (start.x, start.y, 0.0), start.yaw)
@@ -102,6 +107,7 @@ class SimBridge:
             ("joint_states", JOINT_STATES_HZ), ("odom", ODOM_HZ), ("scan", LASER_HZ),
             ("tactile", TACTILE_HZ), ("accel", ACCEL_HZ), ("gripper_state", GRIPPER_STATE_HZ),
             ("ground_truth", GROUND_TRUTH_HZ), ("stream", stream_hz))}
+        self._sensing = Schedule(ACCEL_HZ)
         self._servers: list[ActionServer] = []
         self._warn = RateLimitedWarning(log)
         if bus is not None:
@@ -119,8 +125,7 @@ class SimBridge:
         for side in SIDES:
             for name, value in robot.TUCK_PRESETS[f"{side[0]}_arm_tucked"].items():
                 p.resetJointState(body, self.pr2.joint_index[name], value, physicsClientId=c)
-        counterbalanced = [index for name, index in self.pr2.link_index.items()
-                           if name.startswith(COUNTERBALANCED_PREFIXES)]
+        counterbalanced = [self.pr2.link_index[name] for name in COUNTERBALANCED_LINKS]
         self.servos = JointServos(c, body, servo_joints, counterbalanced)
         self.grippers: dict[str, Gripper] = {}
         for side in SIDES:
@@ -257,12 +262,15 @@ class SimBridge:
         halted = self.run_stopped
         self.servos.step(halted)
         for gripper in self.grippers.values():
-            gripper.step(self.dt)
+            gripper.step()
         self.base.step(self.dt, self.sim_time, halted)
         p.stepSimulation(physicsClientId=self.client)
         self.home.update(self.dt)
         self.sim_time += self.dt
         self.steps += 1
+        if self._sensing.due(self.sim_time):
+            for gripper in self.grippers.values():
+                gripper.sense(self._sensing.period)
         if self.bus is not None:
             self._publish()
         while self._requests:

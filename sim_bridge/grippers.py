@@ -48,6 +48,7 @@ class Gripper:
     _stall_time: float = 0.0
     _baseline: np.ndarray = field(default=None)
     _last_velocity: np.ndarray | None = None
+    _dirty: bool = True  # PyBullet motors keep their last command: resend only on change
     acceleration: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 9.81]))
 
     def __post_init__(self) -> None:
@@ -56,9 +57,11 @@ class Gripper:
     def command(self, gap: float, max_effort: float) -> None:
         self.target_gap = float(np.clip(gap, 0.0, 2 * FINGER_TRAVEL_M))
         self.effort = float(np.clip(max_effort if max_effort > 0 else DEFAULT_EFFORT_N, 0.0, MAX_EFFORT_N))
+        self._dirty = True
 
     def hold(self) -> None:
         self.target_gap = self.gap()
+        self._dirty = True
 
     def finger_states(self) -> list[tuple]:
         return p.getJointStates(self.body, list(self.links.finger_joints), physicsClientId=self.client)
@@ -69,20 +72,22 @@ class Gripper:
     def applied_effort(self) -> float:
         return float(max(abs(s[3]) for s in self.finger_states()))
 
-    def step(self, dt: float) -> None:
-        """Finger servo (each finger half the gap, bounded force), stall detection, accelerometer."""
-        half = self.target_gap / 2
-        p.setJointMotorControlArray(self.body, list(self.links.finger_joints), p.POSITION_CONTROL,
-                                    targetPositions=[half, half], forces=[self.effort, self.effort],
-                                    positionGains=[0.3, 0.3], physicsClientId=self.client)
+    def step(self) -> None:
+        """Finger servo: each finger half the gap, with bounded force (PyBullet runs the loop)."""
+        if self._dirty:
+            self._dirty = False
+            half = self.target_gap / 2
+            p.setJointMotorControlArray(self.body, list(self.links.finger_joints), p.POSITION_CONTROL,
+                                        targetPositions=[half, half], forces=[self.effort, self.effort],
+                                        positionGains=[0.3, 0.3], physicsClientId=self.client)
+
+    def sense(self, dt: float) -> None:
+        """Stall detection and the accelerometer, sampled every `dt` s of sim time."""
         states = self.finger_states()
         error = abs(sum(s[0] for s in states) - self.target_gap)
         moving = max(abs(s[1]) for s in states) > STALL_SPEED_MPS
         self._stall_time = self._stall_time + dt if (error > STALL_ERROR_M and not moving) else 0.0
         self.stalled = self._stall_time >= STALL_AFTER_S
-        self._update_accelerometer(dt)
-
-    def _update_accelerometer(self, dt: float) -> None:
         state = p.getLinkState(self.body, self.links.palm, computeLinkVelocity=1,
                                physicsClientId=self.client)
         velocity = np.array(state[6])

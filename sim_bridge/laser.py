@@ -31,7 +31,7 @@ class BaseLaser:
         starts = origin + directions * RANGE_MIN_M
         ends = origin + directions * RANGE_MAX_M
         hits = p.rayTestBatch(starts.tolist(), ends.tolist(), collisionFilterMask=BEAM_MASK,
-                              physicsClientId=self.client)
+                              numThreads=0, physicsClientId=self.client)
         fractions = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
         ranges = RANGE_MIN_M + fractions * (RANGE_MAX_M - RANGE_MIN_M)
         ranges = ranges + self.rng.normal(0, NOISE_SIGMA_M, BEAMS)

@@ -39,6 +39,8 @@ class JointServos:
         self.targets = self.positions()
         self.velocities = np.zeros(len(joints))
         self.efforts = np.array([j.max_effort for j in joints])
+        self._dirty = True  # PyBullet motors keep their last command: resend only on change
+        self._halted = False
         self._links = counterbalanced_links
         self._weights = [GRAVITY * p.getDynamicsInfo(body, link, physicsClientId=client)[0]
                          for link in counterbalanced_links]
@@ -65,24 +67,34 @@ class JointServos:
                                                -joint.max_velocity, joint.max_velocity))
             effort = max_efforts[k] if k < len(max_efforts) and max_efforts[k] > 0 else joint.max_effort
             self.efforts[i] = min(effort, joint.max_effort)
+            self._dirty = True
         return unknown
 
     def hold(self) -> None:
         """Run-stop: every joint holds where it is now, at rest."""
         self.targets = self.positions()
         self.velocities[:] = 0.0
+        self._dirty = True
 
     def step(self, halted: bool) -> None:
-        velocities = np.zeros_like(self.velocities) if halted else self.velocities
-        p.setJointMotorControlArray(self.body, self._indices, p.POSITION_CONTROL,
-                                    targetPositions=self.targets.tolist(),
-                                    targetVelocities=velocities.tolist(),
-                                    forces=self.efforts.tolist(),
-                                    positionGains=[POSITION_GAIN] * len(self._indices),
-                                    velocityGains=[VELOCITY_GAIN] * len(self._indices),
-                                    physicsClientId=self.client)
+        if self._dirty or halted != self._halted:
+            self._send(halted)
         if self._links:
             states = p.getLinkStates(self.body, self._links, physicsClientId=self.client)
             for link, weight, state in zip(self._links, self._weights, states):
                 p.applyExternalForce(self.body, link, [0.0, 0.0, weight], state[0], p.WORLD_FRAME,
                                      physicsClientId=self.client)
+
+    def _send(self, halted: bool) -> None:
+        """Motor targets to PyBullet, which runs the loops at every physics step.
+
+        One call per joint: only setJointMotorControl2 takes a velocity limit.
+        """
+        self._dirty, self._halted = False, halted
+        for i, joint in enumerate(self.joints):
+            p.setJointMotorControl2(self.body, joint.index, p.POSITION_CONTROL,
+                                    targetPosition=float(self.targets[i]),
+                                    targetVelocity=0.0 if halted else float(self.velocities[i]),
+                                    force=float(self.efforts[i]), positionGain=POSITION_GAIN,
+                                    velocityGain=VELOCITY_GAIN, maxVelocity=joint.max_velocity,
+                                    physicsClientId=self.client)

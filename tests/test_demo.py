@@ -18,7 +18,7 @@ def test_demo_launches_pings_and_shuts_down_cleanly():
     assert re.search(r"diagnostics\s+\d+\s+running", done.stdout)
     assert len(re.findall(r"ping: 'hello' from diagnostics \(pid \d+\)", done.stdout)) == 5
     assert re.search(r"sim_bridge\s+\d+\s+running", done.stdout)
-    assert re.search(r"joint_states at 1[12]\d Hz", done.stdout)
+    assert re.search(r"joint_states at (99|100|101) Hz", done.stdout)
     assert "clean shutdown: launcher exited 0" in done.stdout
 
 

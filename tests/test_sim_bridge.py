@@ -14,7 +14,7 @@ from lcmtypes import ground_truth_t, joint_state_t, reset_robot_goal_t, snapshot
 
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.channels import RESET_ROBOT, SNAPSHOT
+from rosco.channels import JOINT_STATES_HZ, RESET_ROBOT, SNAPSHOT
 from rosco.clock import Clock
 from sim_bridge import robot
 from sim_bridge.bridge import SimBridge
@@ -136,8 +136,8 @@ def test_gripper_closes_on_an_object_feels_it_and_carries_it(bridge):
     assert right_tip[pad].sum() > 5.0
     assert gripper.held_body(bridge.home.graspable) == "test_box"
     z_before = p.getBasePositionAndOrientation(box, physicsClientId=bridge.client)[0][2]
-    bridge.servos.command([robot.TORSO_JOINT], [0.15], [0.0], [0.0])
-    run_for(bridge, 3.0)
+    bridge.servos.command(["r_shoulder_lift_joint"], [0.4], [0.0], [0.0])  # raise the hand
+    run_for(bridge, 2.0)
     z_after = p.getBasePositionAndOrientation(box, physicsClientId=bridge.client)[0][2]
     assert z_after - z_before > 0.1, "the object should be carried up with the gripper"
     gripper.command(0.09, 50.0)
@@ -158,7 +158,7 @@ def test_accelerometer_reads_gravity_at_rest_and_feels_a_bump(bridge):
         p.applyExternalForce(bridge.pr2.body_id, palm, [0, 0, -300.0], [0, 0, 0], p.LINK_FRAME,
                              physicsClientId=bridge.client)
 
-    for _ in range(3):
+    for _ in range(6):
         bump()
         bridge.step()
         peaks.append(abs(np.linalg.norm(gripper.acceleration) - 9.81))
@@ -210,7 +210,7 @@ def test_bridge_process_streams_joint_states_at_rate_and_answers_snapshots(bridg
         assert wait_for(lambda: len(stamps) > first and stamps[-1] - stamps[first] >= 2_000_000, 30)
         window = stamps[first:]
         rate = (len(window) - 1) / ((window[-1] - window[0]) / 1e6)
-        assert rate == pytest.approx(120.0, rel=0.05)
+        assert rate == pytest.approx(JOINT_STATES_HZ, rel=0.05)
 
         snapshots = ActionClient(bus, clock, SNAPSHOT)
         goal = snapshot_goal_t()
@@ -250,3 +250,20 @@ def test_no_service_reads_the_ground_truth():
                  for path in (repo / folder).rglob("*.py")
                  if "ground_truth" in path.read_text() or "reset_robot" in path.read_text()]
     assert offenders == []
+
+
+def test_servos_respect_joint_position_and_velocity_limits(bridge):
+    limits = robot.joint_limits()
+    torso = bridge.servos.by_name[robot.TORSO_JOINT]
+    start = bridge.servos.positions()[torso]
+    bridge.servos.command([robot.TORSO_JOINT, "l_elbow_flex_joint"], [5.0, 1.0], [0.0, 0.0], [0.0, 0.0])
+    assert bridge.servos.targets[torso] == limits[robot.TORSO_JOINT].upper
+    run_for(bridge, 1.0)
+    lifted = bridge.servos.positions()[torso] - start
+    assert 0.005 < lifted <= limits[robot.TORSO_JOINT].velocity * 1.0 + 0.002
+    elbow = bridge.servos.positions()[bridge.servos.by_name["l_elbow_flex_joint"]]
+    assert elbow <= limits["l_elbow_flex_joint"].upper + math.radians(1.0)
+    bridge.servos.command([robot.TORSO_JOINT], [start], [0.0], [0.0])
+    tucked = robot.TUCK_PRESETS["l_arm_tucked"]
+    bridge.servos.command(list(tucked), list(tucked.values()), [0.0] * 7, [0.0] * 7)
+    run_for(bridge, 2.0)

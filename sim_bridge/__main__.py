@@ -30,11 +30,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stream-hz", type=float, default=0.0,
                         help="stream the head RGB-D camera at this sim rate (default 0: snapshots only)")
     parser.add_argument("--start-room", help="start at a random collision-free pose in this room")
+    parser.add_argument("--lighting-variation", type=float, default=1.0,
+                        help="how much this run's light differs from the nominal one, drawn from --seed "
+                             "(0: none; default 1)")
     args = parser.parse_args(argv)
     ctx = ProcessContext("sim_bridge")
     try:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
-                           stream_hz=args.stream_hz, start_room=args.start_room)
+                           stream_hz=args.stream_hz, start_room=args.start_room,
+                           lighting_variation=args.lighting_variation)
     except UserError as err:
         print(f"sim_bridge: error: {err}", file=sys.stderr)
         return 2

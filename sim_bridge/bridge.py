@@ -82,7 +82,8 @@ class SimBridge:
     """The PR2 in its home, ticking at CONTROL_HZ (physics at PHYSICS_HZ), talking over `bus`."""
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
-                 stream_hz: float = 0.0, start_room: str | None = None) -> None:
+                 stream_hz: float = 0.0, start_room: str | None = None,
+                 lighting_variation: float = 1.0) -> None:
         self.bus = bus
         self.dt = 1.0 / CONTROL_HZ
         self.rng = np.random.default_rng(seed)
@@ -91,6 +92,8 @@ class SimBridge:
         p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=round(PHYSICS_HZ / CONTROL_HZ),
                                     physicsClientId=self.client)
         self.home = Home(self.client, home, seed)
+        # Each run's light differs a little (direction, brightness, colour), drawn from its seed.
+        self.lighting = camera.LightingVariation.draw(seed, lighting_variation)
         start = self._default_start()
         self.pr2 = robot.load_pr2(self.client, (start.x, start.y, 0.0), start.yaw)
         self._configure_robot()
@@ -397,7 +400,7 @@ class SimBridge:
         optical = self.pr2.link_index[robot.HEAD_CAMERA_FRAME]
         state = p.getLinkState(self.pr2.body_id, optical, computeForwardKinematics=1, physicsClientId=self.client)
         xyz, quat = state[4], state[5]
-        rendered = camera.render(self.client, model, xyz, quat, camera.lighting_at(self.home, xyz), with_depth)
+        rendered = camera.render(self.client, model, xyz, quat, camera.lighting_at(self.home, xyz, self.lighting), with_depth)
         base_xyz, base_quat = p.getBasePositionAndOrientation(self.pr2.body_id, physicsClientId=self.client)
         inv_xyz, inv_quat = p.invertTransform(base_xyz, base_quat)
         rel_xyz, rel_quat = p.multiplyTransforms(inv_xyz, inv_quat, xyz, quat)

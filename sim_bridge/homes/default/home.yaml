@@ -44,6 +44,6 @@ include:
 robot_start:
   default: {xyz: [2.5, 2.0, 0.0], rpy_deg: [0, 0, 0]}
   regions:
-    living_room: [0.8, 0.8, 4.2, 3.2]
+    living_room: [1.5, 0.8, 4.2, 3.2]
     kitchen: [5.8, 0.8, 8.2, 3.2]
     bedroom: [0.8, 4.8, 4.2, 7.2]

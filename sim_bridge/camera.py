@@ -1,0 +1,224 @@
+"""The head cameras: exact pinhole rendering with TinyRenderer, room lighting, compression.
+
+Images are rendered from an optical frame (z forward, x right, y down, as ROS cameras) with a
+projection built from the intrinsics, so a world point lands on the pixel K predicts and a
+perception service can use `camera_info` as it would a real calibration. What a camera sees
+depends on its room's light (the light switches change the images) and on a per-run lighting
+variation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import cv2
+import numpy as np
+import pybullet as p
+
+import lcmtypes
+
+if TYPE_CHECKING:
+    from sim_bridge.world.core import Home
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """A distortion-free pinhole camera: image size, intrinsics (pixels) and clip range (m)."""
+
+    name: str
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    near: float = 0.05
+    far: float = 15.0
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+# The PR2 head Kinect's default (uncalibrated) intrinsics, reference/pr2.md §7a.
+HEAD_RGBD = CameraModel("head_rgbd", 640, 480, 525.0, 525.0, 319.5, 239.5)
+# Twice the resolution in the same optical frame, so its pixels register to the depth image.
+HEAD_HIRES = CameraModel("head_hires", 1280, 960, 1050.0, 1050.0, 639.5, 479.5)
+
+# The home has no ceiling: pixels that see nothing show one, lit by the room's ambient light.
+_CEILING_RGB = np.array([0.93, 0.92, 0.88])
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """TinyRenderer's single directional light; `direction` points from the scene to the light."""
+
+    direction: tuple[float, float, float]
+    color: tuple[float, float, float]
+    ambient: float
+    diffuse: float
+    specular: float
+
+
+# A ceiling lamp, slightly off the vertical so walls facing different ways differ in shade.
+LIGHTS_ON = Lighting(direction=(0.25, 0.15, 1.0), color=(1.0, 1.0, 1.0),
+                     ambient=0.6, diffuse=0.45, specular=0.1)
+# Dim, bluish daylight from the windows of a room whose lamp is off.
+LIGHTS_OFF = Lighting(direction=(-0.6, 0.3, 0.5), color=(0.85, 0.9, 1.0),
+                      ambient=0.2, diffuse=0.12, specular=0.0)
+
+
+@dataclass(frozen=True)
+class LightingVariation:
+    """A per-run change of the light, drawn once from the run's seed ("lighting varies")."""
+
+    tilt_rad: tuple[float, float] = (0.0, 0.0)   # light direction rotated about world x, y
+    ambient_scale: float = 1.0
+    diffuse_scale: float = 1.0
+    color_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    @classmethod
+    def draw(cls, seed: int, scale: float = 1.0) -> "LightingVariation":
+        """Up to ±15° of tilt, ±15 % of ambient and diffuse, ±5 % per colour channel, × scale."""
+        rng = np.random.default_rng(seed)
+        tilt = rng.uniform(-1.0, 1.0, 2) * scale * math.radians(15.0)
+        ambient, diffuse = 1.0 + 0.15 * scale * rng.uniform(-1.0, 1.0, 2)
+        color = 1.0 + 0.05 * scale * rng.uniform(-1.0, 1.0, 3)
+        return cls((float(tilt[0]), float(tilt[1])), float(ambient), float(diffuse),
+                   (float(color[0]), float(color[1]), float(color[2])))
+
+    def apply(self, lighting: Lighting) -> Lighting:
+        rx, ry = self.tilt_rad
+        rot = np.array(p.getMatrixFromQuaternion(p.getQuaternionFromEuler([rx, ry, 0.0]))).reshape(3, 3)
+        direction = rot @ np.asarray(lighting.direction)
+        color = np.clip(np.asarray(lighting.color) * self.color_scale, 0.0, 1.0)
+        return replace(lighting, direction=tuple(float(v) for v in direction),
+                       color=tuple(float(c) for c in color),
+                       ambient=lighting.ambient * self.ambient_scale,
+                       diffuse=lighting.diffuse * self.diffuse_scale)
+
+
+NO_VARIATION = LightingVariation()
+
+
+def lighting_at(home: "Home", xyz: tuple[float, float, float] | np.ndarray,
+                variation: LightingVariation = NO_VARIATION) -> Lighting:
+    """The light a camera at `xyz` sees: its room's lamp on or off (outside every room: on)."""
+    room = home.room_at(float(xyz[0]), float(xyz[1]))
+    base = LIGHTS_ON if room is None or room.light_on else LIGHTS_OFF
+    return variation.apply(base)
+
+
+@dataclass
+class Rendered:
+    """An RGB image and, when asked for, metric depth along the optical axis (0 = no reading)."""
+
+    rgb: np.ndarray                # uint8 H x W x 3
+    depth_m: np.ndarray | None     # float32 H x W
+
+
+def view_matrix(optical_xyz: tuple[float, float, float] | np.ndarray,
+                optical_quat: tuple[float, float, float, float] | np.ndarray) -> np.ndarray:
+    """World → OpenGL eye transform (4x4) of an optical frame; OpenGL's eye looks along -z, y up."""
+    rot = np.array(p.getMatrixFromQuaternion(list(optical_quat))).reshape(3, 3)
+    rot_gl = rot @ np.diag([1.0, -1.0, -1.0])
+    view = np.eye(4)
+    view[:3, :3] = rot_gl.T
+    view[:3, 3] = -rot_gl.T @ np.asarray(optical_xyz, dtype=float)
+    return view
+
+
+def projection_matrix(model: CameraModel) -> np.ndarray:
+    """OpenGL projection (4x4) under which pixel (u, v) sees exactly the ray K⁻¹ [u, v, 1].
+
+    TinyRenderer samples pixel (column c, row r) at viewport point (c, H - 1 - r) rather than at
+    the pixel's centre, so the principal-point terms are shifted by half a pixel from the usual
+    OpenGL-from-K matrix (with the usual one, images are off by (+0.5, -0.5) px).
+    """
+    w, h, n, f = model.width, model.height, model.near, model.far
+    return np.array([
+        [2.0 * model.fx / w, 0.0, 1.0 - 2.0 * model.cx / w, 0.0],
+        [0.0, 2.0 * model.fy / h, 2.0 * (model.cy + 1.0) / h - 1.0, 0.0],
+        [0.0, 0.0, -(f + n) / (f - n), -2.0 * f * n / (f - n)],
+        [0.0, 0.0, -1.0, 0.0],
+    ])
+
+
+def render(client: int, model: CameraModel,
+           optical_pose_xyz: tuple[float, float, float] | np.ndarray,
+           optical_pose_quat: tuple[float, float, float, float] | np.ndarray,
+           lighting: Lighting, with_depth: bool) -> Rendered:
+    """One image from the optical frame's pose in the world, with TinyRenderer (no shadows)."""
+    view = view_matrix(optical_pose_xyz, optical_pose_quat)
+    proj = projection_matrix(model)
+    _, _, rgba, buffer, _ = p.getCameraImage(
+        model.width, model.height,
+        viewMatrix=view.T.flatten().tolist(), projectionMatrix=proj.T.flatten().tolist(),
+        lightDirection=list(lighting.direction), lightColor=list(lighting.color),
+        lightAmbientCoeff=lighting.ambient, lightDiffuseCoeff=lighting.diffuse,
+        lightSpecularCoeff=lighting.specular, shadow=0,
+        renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(model.height, model.width, 4)[:, :, :3].copy()
+    buffer = np.asarray(buffer, dtype=np.float32).reshape(model.height, model.width)
+    empty = buffer >= 1.0
+    ceiling = _CEILING_RGB * np.asarray(lighting.color) * min(1.0, lighting.ambient)
+    rgb[empty] = np.round(255.0 * ceiling).astype(np.uint8)
+    depth = None
+    if with_depth:
+        n, f = model.near, model.far
+        depth = (f * n / (f - (f - n) * buffer.astype(np.float64))).astype(np.float32)
+        depth[empty] = 0.0
+    return Rendered(rgb, depth)
+
+
+# -- compression --------------------------------------------------------------------------
+
+def encode_rgb(rgb: np.ndarray, quality: int = 85) -> bytes:
+    """JPEG bytes of an RGB image."""
+    ok, data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise ValueError("cannot encode the image as JPEG")
+    return data.tobytes()
+
+
+def decode_rgb(data: bytes) -> np.ndarray:
+    """An RGB uint8 image from JPEG (or PNG) bytes."""
+    bgr = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError("not a decodable image")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def encode_depth(depth_m: np.ndarray, png_level: int = 3) -> bytes:
+    """16-bit PNG of depth in millimetres (ROS's 16UC1 convention): 0 = no reading.
+
+    zlib level 3 is the knee here: 640x480 home views take 8-14 ms and 33-56 KiB (a wide view at
+    level 1: 6 ms, 65 KiB; level 6: 20 ms, 43 KiB).
+    """
+    depth = np.nan_to_num(np.asarray(depth_m, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    mm = np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16)
+    ok, data = cv2.imencode(".png", mm, [cv2.IMWRITE_PNG_COMPRESSION, png_level])
+    if not ok:
+        raise ValueError("cannot encode the depth image as PNG")
+    return data.tobytes()
+
+
+def decode_depth(data: bytes) -> np.ndarray:
+    """Depth in metres (float32, 0 = no reading) from a 16-bit millimetre PNG."""
+    mm = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    if mm is None or mm.dtype != np.uint16 or mm.ndim != 2:
+        raise ValueError("not a 16-bit single-channel PNG")
+    return mm.astype(np.float32) / 1000.0
+
+
+def camera_info(model: CameraModel) -> lcmtypes.camera_info_t:
+    """The calibration a real driver would publish: plumb_bob with zero distortion."""
+    info = lcmtypes.camera_info_t()
+    info.width, info.height = model.width, model.height
+    info.distortion_model = "plumb_bob"
+    info.D = [0.0] * 5
+    info.K = [model.fx, 0.0, model.cx, 0.0, model.fy, model.cy, 0.0, 0.0, 1.0]
+    info.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    info.P = [model.fx, 0.0, model.cx, 0.0, 0.0, model.fy, model.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return info

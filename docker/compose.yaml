@@ -24,6 +24,10 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "sim_bridge", "--rtf", "1.0"]
     restart: "no"  # required: true; its exit stops the set
+  robot_state:
+    <<: *rosco-service
+    command: ["python", "-m", "services.robot_state"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3
   diagnostics:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]

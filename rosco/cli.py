@@ -11,6 +11,7 @@ from rosco.errors import UserError
 COMMAND_MODULES = (
     "rosco.launch.cli",
     "rosco.channels_cli",
+    "rosco.frames_cli",
     "rosco.ping",
     "rosco.spy",
     "rosco.logs",

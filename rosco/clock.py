@@ -116,6 +116,9 @@ class Rate:
         now = self._clock.now()
         if now > self._next + self.period:
             self._next = now
+        elif self._next - now > self.period:
+            # The clock went back (it switched from wall to sim time, or the sim restarted).
+            self._next = now + self.period
         ok = self._clock.sleep(self._next - now, stop)
         self._next += self.period
         return ok

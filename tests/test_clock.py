@@ -116,3 +116,19 @@ def test_a_negative_sim_time_is_ignored_not_followed(bus):
         assert wait_for(lambda: sender.publish(SIM_CLOCK_CHANNEL, bogus) or clock_sub.received, 2)
     assert not clock.is_sim
     assert abs(clock.now() - time.time()) < 0.5
+
+
+def test_a_rate_made_before_the_sim_clock_speaks_follows_it_afterwards(bus, fast_sim):
+    """Regression: a rate loop made in wall time waited ~1.7e9 s once the sim clock took over."""
+    fast_sim.running.clear()
+    clock = Clock(bus)
+    rate = clock.rate(20.0)  # in wall time: the sim has said nothing to this clock yet
+    fast_sim.running.set()
+    assert clock.wait_for_sim(2.0)
+    ticks = 0
+    stop = threading.Event()
+    threading.Timer(5.0, stop.set).start()
+    while ticks < 5 and rate.sleep(stop):
+        ticks += 1
+    assert ticks == 5
+    stop.set()

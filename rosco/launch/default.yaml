@@ -3,7 +3,8 @@
 # sim_bridge is the robot's hardware: without it nothing else means anything, so it is
 # required (its exit stops the set). diagnostics answers `rosco ping`; it respawns rather
 # than being required: a crash of a health-check server should be visible in `rosco ps`
-# (restarts) and repaired, not take the rest of the set down with it.
+# (restarts) and repaired, not take the rest of the set down with it. robot_state turns joint
+# states and odometry into frames on tf; it respawns too.
 name: default
 shutdown_timeout: 5
 processes:
@@ -11,6 +12,11 @@ processes:
     module: sim_bridge
     args: ["--rtf", "1.0"]
     required: true
+  - name: robot_state
+    module: services.robot_state
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3
   - name: diagnostics
     module: services.diagnostics
     respawn: true

@@ -1,0 +1,219 @@
+"""A tf-like frame tree over LCM: transforms published by the processes that own them.
+
+Every process can look up any frame in any other at a time (`TransformBuffer.lookup`). Each
+edge (parent -> child) is published on `tf` by its owner: robot links from joint states
+(services/robot_state), odom -> base_footprint from odometry, map -> odom from localization,
+and named frames made at run time (frozen, origin, tag, face, task frames), which are
+published with `is_static` set: they keep their last known pose however old it is.
+Errors say what is wrong: an unknown frame (with the closest names), a stale edge, or two
+frames in different trees.
+"""
+from __future__ import annotations
+
+import bisect
+import difflib
+import threading
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from lcmtypes import tf_t, transform_t
+from scipy.spatial.transform import Rotation, Slerp
+
+from rosco.bus import Bus
+from rosco.clock import Clock
+from rosco.errors import UserError
+
+TF_CHANNEL = "tf"
+HISTORY_S = 10.0          # how far back a lookup at a past time can go
+MAX_AGE_S = 1.0           # a non-static edge older than this (clock time) is stale
+
+
+class FrameError(UserError):
+    """A lookup that cannot be answered; the message says which frame and why."""
+
+
+@dataclass(frozen=True)
+class Transform:
+    """A rigid transform: `rotation` then `translation` (metres), parent <- child."""
+
+    translation: np.ndarray
+    rotation: Rotation
+
+    @classmethod
+    def identity(cls) -> "Transform":
+        return cls(np.zeros(3), Rotation.identity())
+
+    @classmethod
+    def from_xyz_quat(cls, xyz, quat_xyzw) -> "Transform":
+        return cls(np.asarray(xyz, dtype=float), Rotation.from_quat(quat_xyzw))
+
+    @classmethod
+    def from_matrix(cls, matrix: np.ndarray) -> "Transform":
+        return cls(np.asarray(matrix[:3, 3], dtype=float), Rotation.from_matrix(matrix[:3, :3]))
+
+    def __mul__(self, other: "Transform") -> "Transform":
+        return Transform(self.translation + self.rotation.apply(other.translation), self.rotation * other.rotation)
+
+    def inverse(self) -> "Transform":
+        inv = self.rotation.inv()
+        return Transform(-inv.apply(self.translation), inv)
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        return self.rotation.apply(points) + self.translation
+
+    @property
+    def quat(self) -> np.ndarray:
+        """(x, y, z, w), as on the wire."""
+        return self.rotation.as_quat()
+
+    def matrix(self) -> np.ndarray:
+        out = np.eye(4)
+        out[:3, :3], out[:3, 3] = self.rotation.as_matrix(), self.translation
+        return out
+
+
+@dataclass
+class _Edge:
+    parent: str
+    is_static: bool
+    stamps: deque = field(default_factory=deque)     # clock seconds, increasing
+    values: deque = field(default_factory=deque)     # Transform, parent <- child
+
+
+class TransformBuffer:
+    """Listens to `tf` and answers lookups between any two frames of one tree."""
+
+    def __init__(self, bus: Bus, clock: Clock, history_s: float = HISTORY_S,
+                 max_age_s: float = MAX_AGE_S) -> None:
+        self.clock, self.history_s, self.max_age_s = clock, history_s, max_age_s
+        self._edges: dict[str, _Edge] = {}
+        self._lock = threading.Lock()
+        self._sub = bus.subscribe(TF_CHANNEL, tf_t, self._on_tf)
+        self._bus = bus
+
+    def close(self) -> None:
+        self._bus.unsubscribe(self._sub)
+
+    def _on_tf(self, msg: tf_t) -> None:
+        for t in msg.transforms:
+            self.add(t.header.frame_id, t.child_frame_id, t.header.utime / 1e6,
+                     Transform.from_xyz_quat(t.translation, t.rotation), t.is_static)
+
+    def add(self, parent: str, child: str, stamp: float, transform: Transform, is_static: bool = False) -> None:
+        if not parent or not child or parent == child:
+            return
+        with self._lock:
+            edge = self._edges.get(child)
+            if edge is None or edge.parent != parent or edge.is_static != is_static:
+                edge = self._edges[child] = _Edge(parent, is_static)
+            if is_static:
+                edge.stamps.clear()
+                edge.values.clear()
+            elif edge.stamps and stamp < edge.stamps[-1]:
+                return  # out of order (e.g. a replayed log); keep history monotonic
+            edge.stamps.append(stamp)
+            edge.values.append(transform)
+            while not is_static and edge.stamps and edge.stamps[0] < stamp - self.history_s:
+                edge.stamps.popleft()
+                edge.values.popleft()
+
+    def frames(self) -> dict[str, tuple[str, float, bool]]:
+        """child -> (parent, newest stamp, is_static)."""
+        with self._lock:
+            return {c: (e.parent, e.stamps[-1], e.is_static) for c, e in self._edges.items() if e.stamps}
+
+    def can_transform(self, target: str, source: str, time: float | None = None) -> bool:
+        try:
+            self.lookup(target, source, time)
+        except FrameError:
+            return False
+        return True
+
+    def wait_for(self, target: str, source: str, timeout: float) -> bool:
+        return self.clock.wait_until(lambda: self.can_transform(target, source), timeout)
+
+    def lookup(self, target: str, source: str, time: float | None = None) -> Transform:
+        """The pose of `source` in `target` (target <- source), at `time` or the newest."""
+        if target == source:
+            return Transform.identity()
+        with self._lock:
+            up_source = self._chain(source)
+            up_target = self._chain(target)
+            common = next((f for f, _ in up_source if f in {g for g, _ in up_target}), None)
+            if common is None:
+                raise FrameError(f"frames '{target}' and '{source}' are not connected: '{source}' leads up "
+                                 f"to '{up_source[-1][0]}', '{target}' to '{up_target[-1][0]}'")
+            now = self.clock.now()
+            to_common = self._compose(up_source, common, time, now)
+            target_to_common = self._compose(up_target, common, time, now)
+        return target_to_common.inverse() * to_common
+
+    def _chain(self, frame: str) -> list[tuple[str, _Edge | None]]:
+        """[(frame, edge to its parent), (parent, ...), ..., (root, None)]."""
+        if frame not in self._edges and not any(e.parent == frame for e in self._edges.values()):
+            known = sorted(set(self._edges) | {e.parent for e in self._edges.values()})
+            close = difflib.get_close_matches(frame, known, n=3)
+            hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else \
+                f"; known frames: {', '.join(known[:12])}{' ...' if len(known) > 12 else ''}"
+            raise FrameError(f"unknown frame '{frame}'{hint}")
+        chain, seen = [], set()
+        while frame in self._edges and frame not in seen:
+            seen.add(frame)
+            edge = self._edges[frame]
+            chain.append((frame, edge))
+            frame = edge.parent
+        chain.append((frame, None))
+        return chain
+
+    def _compose(self, chain: list[tuple[str, _Edge | None]], until: str, time: float | None,
+                 now: float) -> Transform:
+        """common <- chain[0] frame."""
+        result = Transform.identity()
+        for frame, edge in chain:
+            if frame == until:
+                return result
+            result = self._at(frame, edge, time, now) * result
+        return result
+
+    def _at(self, child: str, edge: _Edge, time: float | None, now: float) -> Transform:
+        if edge.is_static:
+            return edge.values[-1]
+        newest = edge.stamps[-1]
+        if time is None:
+            if now - newest > self.max_age_s:
+                raise FrameError(f"the transform {edge.parent} -> {child} is stale: last heard "
+                                 f"{now - newest:.2f} s ago (is the process that publishes it running?)")
+            return edge.values[-1]
+        if time > newest + 1e-6:
+            if time - newest > self.max_age_s:
+                raise FrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: newest is "
+                                 f"{time - newest:.2f} s older")
+            return edge.values[-1]
+        if time < edge.stamps[0]:
+            raise FrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: history starts at "
+                             f"t={edge.stamps[0]:.3f}")
+        i = bisect.bisect_left(edge.stamps, time)
+        if edge.stamps[i] == time or i == 0:
+            return edge.values[i]
+        t0, t1 = edge.stamps[i - 1], edge.stamps[i]
+        a, b = edge.values[i - 1], edge.values[i]
+        w = (time - t0) / (t1 - t0)
+        rotation = Slerp([0.0, 1.0], Rotation.concatenate([a.rotation, b.rotation]))([w])[0]
+        return Transform(a.translation + w * (b.translation - a.translation), rotation)
+
+
+def transform_msg(parent: str, child: str, utime: int, transform: Transform,
+                  is_static: bool = False) -> transform_t:
+    msg = transform_t()
+    msg.header.utime, msg.header.frame_id, msg.child_frame_id = utime, parent, child
+    msg.translation = [float(v) for v in transform.translation]
+    msg.rotation = [float(v) for v in transform.quat]
+    msg.is_static = is_static
+    return msg
+
+
+def publish_transforms(bus: Bus, transforms: list[transform_t]) -> None:
+    msg = tf_t()
+    msg.transforms, msg.n = transforms, len(transforms)
+    bus.publish(TF_CHANNEL, msg)

@@ -1,0 +1,327 @@
+"""The home's mechanisms under real PyBullet physics: forces at their handles, nothing teleported.
+
+The physics tests build the default home's walls and mechanisms.yaml (without people.yaml, so
+they depend only on these kinds) in their own DIRECT client at 240 Hz and push with
+`applyExternalForce` every step, as a gripper would. The layout tests look at the whole
+default home: the stand-off poses in front of each mechanism are free, and every tag is seen
+from there.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator
+
+import cv2
+import numpy as np
+import pybullet as p
+import pytest
+import yaml
+
+from sim_bridge.mechanisms import _shapes
+from sim_bridge.world import HOMES_DIR, Home, HomeFileError
+
+DT = 1.0 / 240.0
+DEFAULT = HOMES_DIR / "default"
+SWITCHES = ["living_light", "kitchen_light", "bedroom_light", "living_rocker", "closet_rocker"]
+# Where a PR2 stands to use each thing (base centre), and the doorways it drives through.
+STAND_POSES = {
+    "bedroom_drawers": (2.5, 6.8), "bedroom_light": (3.4, 4.65), "living_light": (4.35, 1.1),
+    "living_rocker": (4.35, 2.9), "living_table": (1.4, 1.25), "kitchen_light": (5.65, 2.9),
+    "fridge": (7.6, 1.3), "closet_door": (7.4, 3.35), "closet_button": (8.3, 3.35),
+    "closet_rocker": (6.45, 3.35), "living_trash": (4.1, 3.55), "robot_start": (2.5, 2.0),
+    "living_kitchen_doorway": (5.0, 2.0), "living_bedroom_doorway": (2.5, 4.0),
+}
+PR2_HALF_FOOTPRINT_M = 0.325
+
+
+@dataclass(frozen=True)
+class Push:
+    """A force of `newtons` at a point of a link, along a direction of that link's frame."""
+
+    body: int
+    link: int
+    point: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    newtons: float
+
+
+class World:
+    def __init__(self, client: int, home: Home) -> None:
+        self.client, self.home = client, home
+
+    def step(self, seconds: float, push: Push | None = None,
+             until: Callable[[], bool] | None = None) -> bool:
+        """Step physics (and the home) for `seconds`; returns True if `until` became true."""
+        c = self.client
+        for _ in range(round(seconds / DT)):
+            if push is not None:
+                at = _shapes.link_point(c, push.body, push.link, push.point)
+                way = _shapes.link_direction(c, push.body, push.link, push.direction)
+                p.applyExternalForce(push.body, push.link, [push.newtons * v for v in way], at,
+                                     p.WORLD_FRAME, physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            self.home.update(DT)
+            if until is not None and until():
+                return True
+        return until is not None and until()
+
+    def state(self, name: str) -> dict:
+        return self.home.mechanisms[name].state()
+
+
+def _connect() -> int:
+    client = p.connect(p.DIRECT)
+    p.setGravity(0, 0, -9.81, physicsClientId=client)
+    p.setTimeStep(DT, physicsClientId=client)
+    return client
+
+
+def _home_file(tmp_path: Path, mechanisms: list[dict] | None = None) -> Path:
+    """The default home's rooms and walls with its mechanisms.yaml (or the given entries) only."""
+    spec = yaml.safe_load((DEFAULT / "home.yaml").read_text())
+    if mechanisms is None:
+        spec["include"] = [str(DEFAULT / "mechanisms.yaml")]
+    else:
+        spec["include"] = []
+        spec["mechanisms"] = mechanisms
+    path = tmp_path / "home.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@pytest.fixture
+def world(tmp_path: Path) -> Iterator[World]:
+    client = _connect()
+    try:
+        yield World(client, Home(client, _home_file(tmp_path)))
+    finally:
+        p.disconnect(client)
+
+
+def drawer_pull(chest, drawer: str, newtons: float) -> Push:
+    return Push(chest.body, chest.joints[drawer], chest.handles[drawer], (1, 0, 0), newtons)
+
+
+def switch_press(switch, way: str, newtons: float) -> Push:
+    return Push(switch.body, switch.JOINT, *switch.press_local[way], newtons)
+
+
+def fridge_pull(fridge, newtons: float) -> Push:
+    return Push(fridge.body, 0, fridge.handle_local, fridge.pull_local, newtons)
+
+
+def door_push(door, newtons: float) -> Push:
+    return Push(door.body, 0, door.handle_local, door.push_local, newtons)
+
+
+def button_press(button, newtons: float) -> Push:
+    return Push(button.body, 0, button.press_local, button.press_direction_local, newtons)
+
+
+# -- drawers -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("drawer", ["top", "middle", "bottom"])
+def test_drawer_stays_under_5n_and_slides_to_its_limit_under_15n(world: World, drawer: str) -> None:
+    chest = world.home.mechanisms["bedroom_drawers"]
+
+    def extension() -> float:
+        return world.state("bedroom_drawers")[drawer]
+
+    world.step(1.0, drawer_pull(chest, drawer, 5.0))
+    assert extension() < 0.002
+    assert world.step(1.0, drawer_pull(chest, drawer, 15.0),
+                      until=lambda: extension() > chest.travel_m - 0.005)
+    world.step(0.5, drawer_pull(chest, drawer, 15.0))       # pulled on against the stop
+    assert extension() == pytest.approx(chest.travel_m, abs=0.005)
+    world.step(1.0)
+    assert extension() == pytest.approx(chest.travel_m, abs=0.005)
+    assert max(v for k, v in world.state("bedroom_drawers").items() if k != drawer) < 0.002
+
+
+# -- switches ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", SWITCHES)
+def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> None:
+    switch = world.home.mechanisms[name]
+    room = world.home.room(switch.controls) if switch.controls else None
+    start = world.state(name)
+    toward, back = ("off", "on") if start["on"] else ("on", "off")
+    newtons = 2.0 * switch.detent_torque_nm / switch.press_arm_m
+
+    # A small push (released before the centre) springs back.
+    assert world.step(0.5, switch_press(switch, toward, newtons),
+                      until=lambda: abs(switch.angle()) < 0.5 * switch.throw_rad)
+    world.step(0.5)
+    assert switch.angle() == pytest.approx(math.copysign(switch.throw_rad, start["angle_rad"]), abs=0.01)
+    assert room is None or room.light_on == start["on"]
+
+    # Past the centre it snaps to the other stop and stays there when released.
+    for way, on in ((toward, not start["on"]), (back, start["on"])):
+        sign = 1.0 if on else -1.0
+        assert world.step(0.5, switch_press(switch, way, newtons), until=lambda: sign * switch.angle() > 0.02)
+        world.step(1.0)
+        assert world.state(name) == {"on": on, "angle_rad": pytest.approx(sign * switch.throw_rad, abs=0.01)}
+        if room is not None:
+            assert room.light_on == on
+            assert world.home.ground_truth()["lights"][room.name] == on
+
+
+def test_switch_holds_against_a_push_below_its_detent(world: World) -> None:
+    switch = world.home.mechanisms["living_light"]
+    world.step(1.0, switch_press(switch, "off", 0.7 * switch.detent_torque_nm / switch.press_arm_m))
+    assert world.state("living_light") == {"on": True, "angle_rad": pytest.approx(switch.throw_rad, abs=0.01)}
+
+
+# -- refrigerator ------------------------------------------------------------------------------
+def test_fridge_latch_holds_30n_yields_to_45n_and_relatches(world: World) -> None:
+    fridge = world.home.mechanisms["fridge"]
+
+    def angle() -> float:
+        return world.state("fridge")["door_angle_rad"]
+
+    world.step(2.0, fridge_pull(fridge, 30.0))
+    assert world.state("fridge")["latched"] and angle() < 0.01
+    assert world.step(2.0, fridge_pull(fridge, 45.0), until=lambda: angle() > 0.3)
+    world.step(1.0)                                   # released open, it stays open
+    assert angle() > 0.3 and not world.state("fridge")["latched"]
+
+    # Pushed nearly shut and released, the magnet pulls it in.
+    assert world.step(3.0, fridge_pull(fridge, -10.0), until=lambda: angle() < 0.06)
+    world.step(1.0)
+    assert world.state("fridge")["latched"] and abs(angle()) < 0.01
+    world.step(2.0, fridge_pull(fridge, 30.0))
+    assert world.state("fridge")["latched"]
+
+
+# -- locked door and push button ---------------------------------------------------------------
+def test_door_opens_only_after_the_button_is_pressed(world: World) -> None:
+    door = world.home.mechanisms["closet_door"]
+    button = world.home.mechanisms["closet_button"]
+
+    world.step(2.0, door_push(door, 60.0))
+    assert world.state("closet_door") == {"angle_rad": pytest.approx(0.0, abs=0.01), "locked": True}
+    world.step(0.5, button_press(button, 0.5 * button.spring_force_n))    # too light a touch
+    assert not world.state("closet_button")["pressed"] and world.state("closet_door")["locked"]
+
+    assert world.step(0.5, button_press(button, 2.0 * button.spring_force_n),
+                      until=lambda: world.state("closet_button")["pressed"])
+    assert not world.state("closet_door")["locked"]
+    world.step(0.5)                                   # momentary: it springs back out
+    assert not world.state("closet_button")["pressed"]
+
+    assert world.step(2.0, door_push(door, 20.0), until=lambda: world.state("closet_door")["angle_rad"] > 0.3)
+    assert not world.state("closet_door")["locked"]
+
+
+# -- furniture and objects ---------------------------------------------------------------------
+def test_object_rests_on_the_table_and_falls_into_the_trash_can(world: World) -> None:
+    body = next(b for b, n in world.home.graspable.items() if n == "pill_box")
+    world.step(1.0)
+    assert world.state("living_table") == {"on_top": ["pill_box"]}
+    assert world.state("pill_box")["xyz"][2] == pytest.approx(0.74 + 0.06, abs=0.003)
+    bin_xyz = world.home.mechanisms["living_trash"].pose.xyz
+    p.resetBasePositionAndOrientation(body, [bin_xyz[0], bin_xyz[1], 0.8], [0, 0, 0, 1],
+                                      physicsClientId=world.client)   # dropped from a gripper
+    world.step(1.5)
+    assert world.state("living_trash") == {"contents": ["pill_box"]}
+    assert world.state("living_table") == {"on_top": []}
+
+
+# -- the default home --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def default_home() -> Iterator[Home]:
+    """The whole default home (people and tags included), for tests that only look at it."""
+    client = _connect()
+    try:
+        yield Home(client, "default")
+    finally:
+        p.disconnect(client)
+
+
+def _my_entries() -> list[dict]:
+    return yaml.safe_load((DEFAULT / "mechanisms.yaml").read_text())["mechanisms"]
+
+
+def test_default_home_builds_and_every_mechanism_reports_its_state(default_home: Home) -> None:
+    truth = default_home.ground_truth()
+    entries = _my_entries()
+    names = [e["name"] for e in entries] + [a["name"] for e in entries
+                                            for a in e.get("attached", []) if a["kind"] == "graspable"]
+    assert set(names) <= set(truth)
+    assert all(default_home.mechanisms[name].state() for name in names)
+    assert {m.kind for m in default_home.mechanisms.values()} >= {
+        "chest_of_drawers", "light_switch", "rocker_switch", "refrigerator", "locked_door",
+        "push_button", "table", "trash_can", "graspable"}
+    assert truth["bedroom_drawers"] == {"top": 0.0, "middle": 0.0, "bottom": 0.0}
+    assert truth["fridge"] == {"door_angle_rad": 0.0, "latched": True}
+    assert truth["closet_door"] == {"angle_rad": 0.0, "locked": True}
+    assert truth["closet_button"] == {"pressed": False}
+    for name in SWITCHES:
+        assert set(truth[name]) == {"on", "angle_rad"}
+    assert truth["lights"]["living_room"] == truth["living_light"]["on"]
+    assert set(truth["pill_box"]) == {"xyz"} and "pill_box" in default_home.graspable.values()
+    json.dumps(truth)                                  # plain values, ready for a ground-truth channel
+
+
+def test_stand_poses_and_doorways_are_free_for_a_pr2(default_home: Home) -> None:
+    c = default_home.client
+    half = [PR2_HALF_FOOTPRINT_M, PR2_HALF_FOOTPRINT_M, 0.7]
+    probe = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c),
+                              physicsClientId=c)
+    try:
+        others = [b for b in range(p.getNumBodies(physicsClientId=c))
+                  if b not in (probe, default_home.floor)]
+        blocked = {}
+        for where, (x, y) in STAND_POSES.items():
+            p.resetBasePositionAndOrientation(probe, [x, y, 0.72], [0, 0, 0, 1], physicsClientId=c)
+            hits = [b for b in others if p.getClosestPoints(probe, b, 0.0, physicsClientId=c)]
+            if hits:
+                blocked[where] = hits
+        assert blocked == {}
+    finally:
+        p.removeBody(probe, physicsClientId=c)
+
+
+def test_every_tag_is_seen_from_its_mechanisms_stand_pose(default_home: Home) -> None:
+    """Tags are unique, 0..N-1, and hidden neither by their surface nor by their mechanism."""
+    c = default_home.client
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    tags = [(e["name"], i, a["params"]["id"]) for e in _my_entries()
+            for i, a in enumerate(e.get("attached", [])) if a["kind"] == "aruco_tag"]
+    assert sorted(tag_id for _, _, tag_id in tags) == list(range(len(tags)))
+    assert {name for name, _, _ in tags} == {e["name"] for e in _my_entries()}
+    projection = p.computeProjectionMatrixFOV(49.1, 640 / 480, 0.05, 20.0)   # the head camera's
+    unseen = []
+    for owner, index, tag_id in tags:
+        x, y = STAND_POSES[owner]
+        tag = default_home.mechanisms[f"{owner}_aruco_tag_{index}"].pose.xyz
+        view = p.computeViewMatrix([x, y, 1.3], tag, [0, 0, 1])
+        rgba = p.getCameraImage(640, 480, view, projection, renderer=p.ER_TINY_RENDERER,
+                                physicsClientId=c)[2]
+        rgb = np.reshape(rgba, (480, 640, 4))[:, :, :3].astype(np.uint8)
+        _, ids, _ = detector.detectMarkers(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY))
+        if ids is None or tag_id not in ids.flatten():
+            unseen.append((owner, tag_id))
+    assert unseen == []
+
+
+@pytest.mark.parametrize("entry, field", [
+    ({"name": "s", "kind": "light_switch", "params": {"style": "dimmer"}}, "params.style"),
+    ({"name": "s", "kind": "light_switch", "params": {"controls": "attic"}}, "params.controls"),
+    ({"name": "b", "kind": "push_button", "params": {"unlocks": "nothing"}}, "params.unlocks"),
+    ({"name": "c", "kind": "chest_of_drawers", "params": {"drawers": [{"name": "a", "handle": "rope"}]}},
+     "params.drawers[0].handle"),
+    ({"name": "f", "kind": "refrigerator", "params": {"latch_force_n": -3}}, "params.latch_force_n"),
+    ({"name": "t", "kind": "table", "params": {"size_m": [1, 2]}}, "params.size_m"),
+])
+def test_bad_params_name_the_file_and_field(tmp_path: Path, entry: dict, field: str) -> None:
+    client = _connect()
+    try:
+        path = _home_file(tmp_path, [entry])
+        expected = f"{re.escape(str(path))}.*'{entry['name']}'.*{re.escape(field)}"
+        with pytest.raises(HomeFileError, match=expected):
+            Home(client, path)
+    finally:
+        p.disconnect(client)

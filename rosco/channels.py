@@ -81,10 +81,11 @@ RESET_ROBOT = ActionSpec("sim/reset_robot", lcmtypes.reset_robot_goal_t, lcmtype
 
 ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT)
 
-# The sim bridge's nominal rates, in sim time. Physics (and PyBullet's joint motors, the
-# servo loops) run at PHYSICS_HZ; the bridge's own tick (commands in, clock out) at CONTROL_HZ.
+# The sim bridge's nominal rates, in sim time. Physics, PyBullet's joint motors (the servo
+# loops) and the bridge's tick (commands in) run at PHYSICS_HZ. (PyBullet's sub-steps would
+# be cheaper, but they scale every motor's force limit by their number: no compliance.)
 PHYSICS_HZ = 240.0
-CONTROL_HZ = 120.0
+CLOCK_HZ = 120.0
 JOINT_STATES_HZ = 100.0
 ODOM_HZ = 50.0
 LASER_HZ = 20.0
@@ -94,8 +95,8 @@ GRIPPER_STATE_HZ = 50.0
 GROUND_TRUTH_HZ = 10.0
 
 TOPICS: tuple[Channel, ...] = (
-    Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CONTROL_HZ, ("every process",),
-            "sim time, every bridge tick; every process's clock follows it when present"),
+    Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
+            "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
             ("arm", "gripper", "robot_state"),
             "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps"),

@@ -1,7 +1,7 @@
 """The sim bridge process: the PR2's "hardware" in a simulated home, over LCM only.
 
-One physics thread owns PyBullet; it ticks at CONTROL_HZ, each tick stepping the physics
-(and PyBullet's joint motors: the servo loops) at PHYSICS_HZ. LCM handlers never touch it: they queue commands and
+One physics thread owns PyBullet; it ticks at PHYSICS_HZ (physics, and PyBullet's joint
+motors: the servo loops). LCM handlers never touch it: they queue commands and
 requests, which the physics thread applies between steps. So a real-robot bridge could
 replace this process without any other process noticing. Time is the simulator's own: it
 publishes the sim clock every physics step and paces itself to `rtf` x real time (or as fast
@@ -28,7 +28,7 @@ from lcmtypes import (accelerometer_t, compressed_image_t, gripper_command_t,
 
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
-from rosco.channels import (ACCEL_HZ, CONTROL_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ,
+from rosco.channels import (ACCEL_HZ, CLOCK_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ,
                             JOINT_STATES_HZ, LASER_HZ, ODOM_HZ, PHYSICS_HZ, RESET_ROBOT, SNAPSHOT,
                             TACTILE_HZ)
 from rosco.clock import SIM_CLOCK_CHANNEL, Clock
@@ -79,18 +79,17 @@ class Schedule:
 
 
 class SimBridge:
-    """The PR2 in its home, ticking at CONTROL_HZ (physics at PHYSICS_HZ), talking over `bus`."""
+    """The PR2 in its home, stepped at PHYSICS_HZ, talking over `bus`."""
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
                  stream_hz: float = 0.0, start_room: str | None = None,
                  lighting_variation: float = 1.0) -> None:
         self.bus = bus
-        self.dt = 1.0 / CONTROL_HZ
+        self.dt = 1.0 / PHYSICS_HZ
         self.rng = np.random.default_rng(seed)
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=round(PHYSICS_HZ / CONTROL_HZ),
-                                    physicsClientId=self.client)
+        p.setTimeStep(self.dt, physicsClientId=self.client)
         self.home = Home(self.client, home, seed)
         # Each run's light differs a little (direction, brightness, colour), drawn from its seed.
         self.lighting = camera.LightingVariation.draw(seed, lighting_variation)
@@ -107,7 +106,7 @@ class SimBridge:
         self._requests: collections.deque[Request] = collections.deque()
         self._seq = 0
         self._schedules = {name: Schedule(hz) for name, hz in (
-            ("joint_states", JOINT_STATES_HZ), ("odom", ODOM_HZ), ("scan", LASER_HZ),
+            ("clock", CLOCK_HZ), ("joint_states", JOINT_STATES_HZ), ("odom", ODOM_HZ), ("scan", LASER_HZ),
             ("tactile", TACTILE_HZ), ("accel", ACCEL_HZ), ("gripper_state", GRIPPER_STATE_HZ),
             ("ground_truth", GROUND_TRUTH_HZ), ("stream", stream_hz))}
         self._sensing = Schedule(ACCEL_HZ)
@@ -309,10 +308,11 @@ class SimBridge:
 
     def _publish(self) -> None:
         bus, now = self.bus, self.sim_time
-        clock = sim_clock_t()
-        clock.utime, clock.real_time_factor = self.utime, 0.0
-        bus.publish(SIM_CLOCK_CHANNEL, clock)
         due = {name: s.due(now) for name, s in self._schedules.items()}
+        if due["clock"]:
+            clock = sim_clock_t()
+            clock.utime, clock.real_time_factor = self.utime, 0.0
+            bus.publish(SIM_CLOCK_CHANNEL, clock)
         if due["joint_states"]:
             bus.publish("joint_states", self.joint_states())
         if due["odom"]:

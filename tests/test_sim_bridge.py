@@ -267,3 +267,50 @@ def test_servos_respect_joint_position_and_velocity_limits(bridge):
     tucked = robot.TUCK_PRESETS["l_arm_tucked"]
     bridge.servos.command(list(tucked), list(tucked.values()), [0.0] * 7, [0.0] * 7)
     run_for(bridge, 2.0)
+
+
+def test_flipping_the_light_switch_in_the_running_bridge_darkens_the_head_camera(bridge):
+    switch = bridge.home.mechanisms["living_light"]
+    assert bridge.home.room("living_room").light_on and switch.state()["on"]
+
+    def mean_intensity() -> float:
+        shot = bridge.snapshot("head_rgbd", with_depth=False)
+        return float(cv2.imdecode(np.frombuffer(bytes(shot.rgb.data), np.uint8), cv2.IMREAD_GRAYSCALE).mean())
+
+    lit = mean_intensity()
+    point, direction = switch.press_local["off"]
+
+    def press() -> None:
+        state = p.getLinkState(switch.body, switch.JOINT, physicsClientId=bridge.client)
+        rotation = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        world_point, _ = p.multiplyTransforms(state[4], state[5], point, [0, 0, 0, 1])
+        p.applyExternalForce(switch.body, switch.JOINT, (rotation @ np.array(direction) * 6.0).tolist(),
+                             world_point, p.WORLD_FRAME, physicsClientId=bridge.client)
+
+    run_for(bridge, 0.5, press)
+    run_for(bridge, 0.5)
+    assert not switch.state()["on"] and not bridge.home.room("living_room").light_on
+    dark = mean_intensity()
+    assert dark < 0.7 * lit, f"mean intensity {lit:.0f} -> {dark:.0f}"
+    switch_back = switch.press_local["on"]
+    point, direction = switch_back
+    run_for(bridge, 0.5, press)
+    run_for(bridge, 0.5)
+    assert bridge.home.room("living_room").light_on
+
+
+@pytest.mark.parametrize("torque, yields", [(3.0, False), (8.0, True)])
+def test_a_joint_yields_only_to_more_than_its_effort_limit(bridge, torque, yields):
+    """Regression: with PyBullet sub-steps every motor pushed twice its effort limit."""
+    joint, effort = "l_shoulder_pan_joint", 5.0
+    index = bridge.servos.by_name[joint]
+    hold = float(bridge.servos.positions()[index])
+    bridge.servos.command([joint], [hold], [0.0], [effort])
+    pan_link = bridge.pr2.link_index["l_shoulder_pan_link"]
+    run_for(bridge, 1.0, lambda: p.applyExternalTorque(bridge.pr2.body_id, pan_link, [0, 0, torque],
+                                                       p.WORLD_FRAME, physicsClientId=bridge.client))
+    moved = abs(bridge.servos.positions()[index] - hold)
+    limits = robot.joint_limits()[joint]
+    bridge.servos.command([joint], [hold], [0.0], [limits.effort])
+    run_for(bridge, 2.0)
+    assert bool(moved > math.radians(5.0)) is yields, f"moved {math.degrees(moved):.1f} deg under {torque} N m"

@@ -32,4 +32,4 @@ clean:
 
 # Regenerate the committed Python of lcmtypes/*.lcm (tests/test_lcmtypes.py checks it).
 lcmtypes: $(STAMP)
-	cd lcmtypes && rm -f *.py && cd .. && $(BIN)/lcm-gen -p --ppath . $$(ls lcmtypes/*.lcm | sort)
+	$(BIN)/lcm-gen -p --ppath . $$(ls lcmtypes/*.lcm | sort)

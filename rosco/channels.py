@@ -79,7 +79,17 @@ RESET_ROBOT = ActionSpec("sim/reset_robot", lcmtypes.reset_robot_goal_t, lcmtype
                          clients=("experiments", "tests"),
                          description="EVALUATION ONLY: put the robot at a (random) start pose")
 
-ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT)
+# --- services/arm actions (one block per service, so each can be edited on its own) ---
+ARM_ACTIONS: tuple[ActionSpec, ...] = ()
+# --- services/gripper actions ---
+GRIPPER_ACTIONS: tuple[ActionSpec, ...] = ()
+# --- services/base actions ---
+BASE_ACTIONS: tuple[ActionSpec, ...] = ()
+# --- services/perception actions ---
+PERCEPTION_ACTIONS: tuple[ActionSpec, ...] = ()
+
+ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,
+                                   *BASE_ACTIONS, *PERCEPTION_ACTIONS)
 
 # The sim bridge's nominal rates, in sim time. Physics, PyBullet's joint motors (the servo
 # loops) and the bridge's tick (commands in) run at PHYSICS_HZ. (PyBullet's sub-steps would
@@ -143,8 +153,18 @@ TOPICS: tuple[Channel, ...] = (
 )
 
 
+# --- services/arm topics ---
+ARM_TOPICS: tuple[Channel, ...] = ()
+# --- services/gripper topics ---
+GRIPPER_TOPICS: tuple[Channel, ...] = ()
+# --- services/base topics ---
+BASE_TOPICS: tuple[Channel, ...] = ()
+# --- services/perception topics ---
+PERCEPTION_TOPICS: tuple[Channel, ...] = ()
+
+
 def all_channels() -> list[Channel]:
-    channels = list(TOPICS)
+    channels = [*TOPICS, *ARM_TOPICS, *GRIPPER_TOPICS, *BASE_TOPICS, *PERCEPTION_TOPICS]
     for action in ACTIONS:
         channels.extend(action.channels())
     return channels

@@ -21,6 +21,7 @@ from typing import Any, Iterator
 import yaml
 
 from rosco.errors import UserError
+from rosco.yamlfile import LineDict, LineList, LineLoader, yaml_problem
 
 EMBEDDED_DIR = Path(__file__).resolve().parent
 TOP_FIELDS = ("name", "lcm_url", "shutdown_timeout", "processes")
@@ -106,74 +107,10 @@ def load_launch_set(name_or_path: str | Path, check_modules: bool = True) -> Lau
     except (OSError, UnicodeDecodeError) as err:
         raise UserError(f"{path}: cannot read the launch file: {err}") from err
     try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+        data = yaml.load(text, Loader=LineLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as err:
-        raise LaunchFileError([_yaml_problem(path, err)]) from err
+        raise LaunchFileError([yaml_problem(path, err)]) from err
     return _Checker(path, check_modules).launch_set(data)
-
-
-# --- YAML with line numbers --------------------------------------------------------------
-
-class _LineDict(dict):
-    """A mapping that remembers the line of each key (1-based) and of itself."""
-
-    line: int = 0
-    key_lines: dict[Any, int]
-    duplicates: list[tuple[Any, int]]
-
-
-class _LineList(list):
-    """A sequence that remembers the line of each item (1-based) and of itself."""
-
-    line: int = 0
-    item_lines: list[int]
-
-
-class _LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings and sequences carry line numbers for error messages."""
-
-
-def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> _LineDict:
-    loader.flatten_mapping(node)
-    mapping = _LineDict()
-    mapping.line, mapping.key_lines, mapping.duplicates = node.start_mark.line + 1, {}, []
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        line = key_node.start_mark.line + 1
-        try:
-            hash(key)
-        except TypeError:
-            raise yaml.constructor.ConstructorError(
-                None, None, "a key must be a plain word, not a list or a mapping",
-                key_node.start_mark) from None
-        if key in mapping:
-            mapping.duplicates.append((key, line))
-        mapping[key] = loader.construct_object(value_node, deep=True)
-        mapping.key_lines[key] = line
-    return mapping
-
-
-def _construct_sequence(loader: _LineLoader, node: yaml.SequenceNode) -> _LineList:
-    items = _LineList(loader.construct_object(child, deep=True) for child in node.value)
-    items.line = node.start_mark.line + 1
-    items.item_lines = [child.start_mark.line + 1 for child in node.value]
-    return items
-
-
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
-
-
-def _yaml_problem(path: Path, err: yaml.YAMLError) -> str:
-    mark = getattr(err, "problem_mark", None)
-    where = f"{path}:{mark.line + 1}" if mark is not None else str(path)
-    problem = getattr(err, "problem", None) or str(err)
-    context = getattr(err, "context", None)
-    context_mark = getattr(err, "context_mark", None)
-    if context and context_mark is not None:
-        context += f" that starts at line {context_mark.line + 1}"
-    detail = f"{problem} ({context})" if context else problem
-    return f"{where}: not valid YAML: {detail}; fix the syntax at that line"
 
 
 # --- validation ------------------------------------------------------------------------------
@@ -241,7 +178,7 @@ class _Checker:
         if data is None:
             raise LaunchFileError([f"{self.path}:1: the launch file is empty; give it a 'name' "
                                    f"and a list of 'processes'"])
-        if not isinstance(data, _LineDict):
+        if not isinstance(data, LineDict):
             raise LaunchFileError([f"{self.path}:1: a launch file is a mapping with 'name' and "
                                    f"'processes', not {_kind(data)}"])
         self.unknown_and_duplicate_keys(data, TOP_FIELDS, None)
@@ -259,7 +196,7 @@ class _Checker:
         return LaunchSet(name=name or "", source=self.path, processes=tuple(processes),
                          lcm_url=lcm_url, shutdown_timeout=timeout)
 
-    def unknown_and_duplicate_keys(self, mapping: _LineDict, allowed: tuple[str, ...],
+    def unknown_and_duplicate_keys(self, mapping: LineDict, allowed: tuple[str, ...],
                                    process: str | None) -> None:
         for key, line in mapping.duplicates:
             self.problem(line, "appears twice in the same mapping; keep only one", process, str(key))
@@ -270,7 +207,7 @@ class _Checker:
             advice = f"did you mean '{close[0]}'?" if close else f"allowed fields: {', '.join(allowed)}"
             self.problem(mapping.key_lines[key], f"unknown field; {advice}", process, str(key))
 
-    def name_field(self, mapping: _LineDict, process: str | None, what: str,
+    def name_field(self, mapping: LineDict, process: str | None, what: str,
                    line: int) -> str | None:
         if "name" not in mapping:
             self.problem(line, f"is missing; give {what} a name (letters, digits, '_', '-', '.')",
@@ -283,7 +220,7 @@ class _Checker:
             return None
         return value
 
-    def number(self, mapping: _LineDict, key: str, default: float, process: str | None,
+    def number(self, mapping: LineDict, key: str, default: float, process: str | None,
                positive: bool, hint: str) -> float:
         if key not in mapping:
             return default
@@ -295,20 +232,20 @@ class _Checker:
             return default
         return float(value)
 
-    def boolean(self, mapping: _LineDict, key: str, process: str) -> bool:
+    def boolean(self, mapping: LineDict, key: str, process: str) -> bool:
         value = mapping.get(key, False)
         if not isinstance(value, bool):
             self.problem(mapping.key_lines[key], f"must be true or false, got {value!r}", process, key)
             return False
         return value
 
-    def processes(self, data: _LineDict) -> list[ProcessSpec]:
+    def processes(self, data: LineDict) -> list[ProcessSpec]:
         if "processes" not in data:
             self.problem(data.line, "is missing; list the processes to start", None, "processes")
             return []
         items = data["processes"]
         line = data.key_lines["processes"]
-        if not isinstance(items, _LineList) or not items:
+        if not isinstance(items, LineList) or not items:
             self.problem(line, "must be a non-empty list of processes, each a mapping with a 'name' "
                          "and a 'module' or a 'cmd'", None, "processes")
             return []
@@ -316,7 +253,7 @@ class _Checker:
         first_line: dict[str, int] = {}
         for index, (item, item_line) in enumerate(zip(items, items.item_lines), start=1):
             label = f"#{index}"
-            if not isinstance(item, _LineDict):
+            if not isinstance(item, LineDict):
                 self.problem(item_line, f"must be a mapping with 'name' and 'module' or 'cmd', got "
                              f"{item!r}", label)
                 continue
@@ -331,7 +268,7 @@ class _Checker:
                 specs.append(spec)
         return specs
 
-    def process(self, item: _LineDict, label: str) -> tuple[str | None, ProcessSpec | None]:
+    def process(self, item: LineDict, label: str) -> tuple[str | None, ProcessSpec | None]:
         """The process's name (for duplicate checks) and its spec, None if it has problems."""
         before = len(self._problems)
         name = self.name_field(item, label, "every process", item.line)
@@ -360,7 +297,7 @@ class _Checker:
                            respawn_delay=delay, max_respawns=max_respawns, required=required,
                            cwd=cwd if "cwd" in item else None, line=item.line)
 
-    def cwd(self, item: _LineDict, who: str) -> Path:
+    def cwd(self, item: LineDict, who: str) -> Path:
         """The directory the process runs in; relative paths start at the launch file."""
         if "cwd" not in item:
             return Path.cwd()
@@ -374,7 +311,7 @@ class _Checker:
                          f"the path (relative paths start at the launch file's folder)", who, "cwd")
         return cwd
 
-    def command(self, item: _LineDict, who: str,
+    def command(self, item: LineDict, who: str,
                 cwd: Path) -> tuple[str | None, tuple[str, ...] | None]:
         has_module, has_cmd = "module" in item, "cmd" in item
         if has_module and has_cmd:
@@ -389,7 +326,7 @@ class _Checker:
             return self.module(item, who, cwd), None
         return None, self.cmd(item, who, cwd)
 
-    def module(self, item: _LineDict, who: str, cwd: Path) -> str | None:
+    def module(self, item: LineDict, who: str, cwd: Path) -> str | None:
         value, line = item["module"], item.key_lines["module"]
         if not isinstance(value, str) or not _MODULE_RE.match(value):
             self.problem(line, f"must be a dotted Python module name such as "
@@ -400,7 +337,7 @@ class _Checker:
                          f"spelling, install the package or set 'cwd'", who, "module")
         return value
 
-    def cmd(self, item: _LineDict, who: str, cwd: Path) -> tuple[str, ...] | None:
+    def cmd(self, item: LineDict, who: str, cwd: Path) -> tuple[str, ...] | None:
         value, line = item["cmd"], item.key_lines["cmd"]
         if isinstance(value, str):
             try:
@@ -408,7 +345,7 @@ class _Checker:
             except ValueError as err:
                 self.problem(line, f"cannot be split into words ({err}); check the quotes", who, "cmd")
                 return None
-        elif isinstance(value, _LineList):
+        elif isinstance(value, LineList):
             argv = self.text_list(item, "cmd", who)
             if argv is None:
                 return None
@@ -428,12 +365,12 @@ class _Checker:
                          f"give its full path", who, "cmd")
         return tuple(argv)
 
-    def text_list(self, item: _LineDict, key: str, who: str) -> tuple[str, ...] | None:
+    def text_list(self, item: LineDict, key: str, who: str) -> tuple[str, ...] | None:
         """A list of strings (numbers allowed and turned into text)."""
         if key not in item:
             return ()
         value, line = item[key], item.key_lines[key]
-        if not isinstance(value, _LineList):
+        if not isinstance(value, LineList):
             self.problem(line, f"must be a list of words, such as [--rate, '10'], got {value!r}",
                          who, key)
             return None
@@ -447,11 +384,11 @@ class _Checker:
             words.append(text)
         return tuple(words)
 
-    def env(self, item: _LineDict, who: str) -> dict[str, str]:
+    def env(self, item: LineDict, who: str) -> dict[str, str]:
         if "env" not in item:
             return {}
         value = item["env"]
-        if not isinstance(value, _LineDict):
+        if not isinstance(value, LineDict):
             self.problem(item.key_lines["env"], f"must be a mapping of variable names to values, "
                          f"got {value!r}", who, "env")
             return {}

@@ -1,0 +1,45 @@
+"""tag_frame: a task frame defined relative to a fiducial tag, kept when the tag is out of view."""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from executive.blocks import Block, BlockContext, register
+from executive.params import Param
+from rosco.frames import Transform
+
+
+@register
+class TagFrame(Block):
+    name = "tag_frame"
+    doc = ("Makes a frame named after this node at an offset from ArUco tag <tag_id> (its last known pose "
+           "is used when the tag is out of view); waits up to `timeout` for the tag to have been seen.")
+    makes_frame = True
+    outcomes = ("timed_out",)
+    params = (Param("tag_id", "int", "the tag's id", minimum=0, maximum=49),
+              Param("x", "float", "offset along the tag's x", 0.0, unit="m", minimum=-3.0, maximum=3.0),
+              Param("y", "float", "offset along the tag's y", 0.0, unit="m", minimum=-3.0, maximum=3.0),
+              Param("z", "float", "offset along the tag's z (out of the surface)", 0.0, unit="m",
+                    minimum=-3.0, maximum=3.0),
+              Param("roll", "float", "rotation about x", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
+              Param("pitch", "float", "rotation about y", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
+              Param("yaw", "float", "rotation about z", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
+              Param("timeout", "float", "how long to wait for the tag to be known", 10.0, unit="s",
+                    minimum=0.0, maximum=600.0))
+
+    def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
+        tag = f"tag_{params['tag_id']}"
+        frames = ctx.services.frames
+        known = ctx.services.clock.wait_until(lambda: tag in frames.frames(), params["timeout"],
+                                              stop=ctx.cancelled)
+        if ctx.cancelled.is_set():
+            return "preempted"
+        if not known:
+            ctx.reason.append(f"{tag} was not seen within {params['timeout']:g} s: look at the tag first")
+            return "timed_out"
+        offset = Transform(np.array([params["x"], params["y"], params["z"]]),
+                           Rotation.from_euler("xyz", [params["roll"], params["pitch"], params["yaw"]]))
+        ctx.services.set_frame(ctx.name, tag, offset)
+        return "succeeded"

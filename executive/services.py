@@ -1,0 +1,82 @@
+"""What blocks reach the robot through: the bus, the sim clock, frames, and action clients.
+
+Clients are made on first use and shared by every node of a run, so a behavior of many
+nodes opens each action's channels once.
+"""
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+from rosco.actions import ActionClient
+from rosco.bus import Bus
+from rosco.channels import ActionSpec
+from rosco.clock import Clock
+from rosco.frames import Transform, TransformBuffer, publish_transforms, transform_msg
+
+NAMED_FRAME_PERIOD_S = 1.0  # named frames are re-sent so late listeners learn them too
+
+
+class Services:
+    def __init__(self, bus: Bus, clock: Clock | None = None) -> None:
+        self.bus = bus
+        self.clock = clock or Clock(bus)
+        self._frames: TransformBuffer | None = None
+        self._clients: dict[str, ActionClient] = {}
+        self._lock = threading.Lock()
+        self._named: dict[str, tuple[str, Transform]] = {}
+        self._stop = threading.Event()
+        self._republisher: threading.Thread | None = None
+
+    @property
+    def frames(self) -> TransformBuffer:
+        with self._lock:
+            if self._frames is None:
+                self._frames = TransformBuffer(self.bus, self.clock)
+            return self._frames
+
+    def client(self, spec: ActionSpec) -> ActionClient:
+        with self._lock:
+            if spec.name not in self._clients:
+                self._clients[spec.name] = ActionClient(self.bus, self.clock, spec)
+            return self._clients[spec.name]
+
+    def set_frame(self, name: str, parent: str, transform: Transform) -> None:
+        """A named frame (frozen, origin, tag, face, task): kept at its last pose, shared on tf."""
+        with self._lock:
+            self._named[name] = (parent, transform)
+            if self._republisher is None:
+                self._republisher = threading.Thread(target=self._republish, daemon=True, name="named-frames")
+                self._republisher.start()
+        self.frames.add(parent, name, self.clock.now(), transform, is_static=True)
+        self._send_named([name])
+
+    def _send_named(self, names: list[str]) -> None:
+        utime = self.clock.now_utime()
+        with self._lock:
+            items = [(n, *self._named[n]) for n in names if n in self._named]
+        publish_transforms(self.bus, [transform_msg(parent, name, utime, t, is_static=True)
+                                      for name, parent, t in items])
+
+    def _republish(self) -> None:
+        while not self._stop.wait(NAMED_FRAME_PERIOD_S):  # wall time: liveness of shared state
+            with self._lock:
+                names = list(self._named)
+            self._send_named(names)
+
+    def call(self, spec: ActionSpec, goal: Any, cancelled: threading.Event, server_timeout: float = 10.0) -> Any:
+        """Sends a goal and waits for it, cancelling it if the node is cancelled."""
+        handle = self.client(spec).send_goal(goal, server_timeout=server_timeout)
+        while not handle.wait(0.02):
+            if cancelled.is_set():
+                handle.cancel()
+                handle.wait(2.0)
+                break
+        return handle
+
+    def close(self) -> None:
+        self._stop.set()
+        for client in self._clients.values():
+            client.close()
+        if self._frames is not None:
+            self._frames.close()

@@ -203,6 +203,9 @@ class _Checker:
             self.problem(line, f"'{file}' includes itself (through {' -> '.join(p.name for p in self.loading)})",
                          state=state, fld="params.file")
             return None
+        if not path.is_file():
+            self.problem(line, f"no behavior file '{file}' (looked for {path})", state=state, fld="params.file")
+            return None
         try:
             included = load_behavior(path, self.loading + (self.path.resolve(),))
         except BehaviorError as err:

@@ -1,0 +1,7 @@
+# expect: syntax.yaml:7: not valid YAML: expected ',' or '}'
+format: 1
+name: bad
+start: wait
+states:
+  wait: {block: sleep, transitions: {succeeded: succeeded, aborted: aborted}
+  other: [

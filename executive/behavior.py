@@ -110,6 +110,8 @@ class _Checker:
         start = data.get("start")
         if start is None:
             self.problem(data.line, "no 'start': name the state the machine begins in", fld="start")
+        elif not isinstance(start, str):
+            self.problem(_line(data, "start"), "'start' must be the name of a state", fld="start")
         elif start not in states_data:
             self.problem(_line(data, "start"), f"the start state '{start}' does not exist{_did_you_mean(start, states_data)}",
                          fld="start")
@@ -135,7 +137,7 @@ class _Checker:
                              state=name, fld=str(key))
         blocks = registry()
         block_name = spec.get("block")
-        if block_name not in blocks:
+        if not isinstance(block_name, str) or block_name not in blocks:
             hint = _did_you_mean(str(block_name), blocks) or "; see `rosco blocks` for the list"
             self.problem(_line(spec, "block"), f"unknown block '{block_name}'{hint}", state=name, fld="block")
             return None
@@ -273,8 +275,9 @@ def load_behavior(path: str | Path, loading: tuple[Path, ...] = ()) -> Behavior:
         raise BehaviorError([yaml_problem(path, err)]) from None
     if not isinstance(data, dict):
         raise BehaviorError([f"{path}: a behavior file is a mapping with format, name, start, outcomes and states"])
-    made = {str(n) for n, s in _all_states(data) if isinstance(s, dict)
-            and getattr(registry().get(s.get("block")), "makes_frame", False)}
+    blocks = registry()
+    made = {str(n) for n, s in _all_states(data) if isinstance(s, dict) and isinstance(s.get("block"), str)
+            and getattr(blocks.get(s["block"]), "makes_frame", False)}
     checker = _Checker(path, ALWAYS_KNOWN_FRAMES | robot_frames() | made, loading=loading)
     if data.get("format") != FORMAT:
         checker.problem(_line(data, "format") or data.line, f"'format' must be {FORMAT} (this executive reads format "

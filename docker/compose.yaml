@@ -32,3 +32,7 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
+  executive:
+    <<: *rosco-service
+    command: ["python", "-m", "executive"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3

@@ -10,6 +10,7 @@ act on; cycles are allowed (retries).
 from __future__ import annotations
 
 import difflib
+import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -257,11 +258,13 @@ def _did_you_mean(word: str, options: Any) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
-def robot_frames() -> set[str]:
-    from sim_bridge.robot import PR2_URDF
+ROBOT_URDF = Path(__file__).resolve().parents[1] / "sim_bridge" / "robot" / "pr2.urdf"
 
-    text = PR2_URDF.read_text()
-    return set(re.findall(r'<link name="([^"]+)"', text))
+
+@functools.cache
+def robot_frames() -> frozenset[str]:
+    """The robot's link names, from the URDF every process uses."""
+    return frozenset(re.findall(r'<link name="([^"]+)"', ROBOT_URDF.read_text()))
 
 
 def load_behavior(path: str | Path, loading: tuple[Path, ...] = ()) -> Behavior:

@@ -80,13 +80,63 @@ RESET_ROBOT = ActionSpec("sim/reset_robot", lcmtypes.reset_robot_goal_t, lcmtype
                          description="EVALUATION ONLY: put the robot at a (random) start pose")
 
 # --- services/arm actions (one block per service, so each can be edited on its own) ---
-ARM_ACTIONS: tuple[ActionSpec, ...] = ()
+_ARM_CLIENTS = ("executive", "benchmarks")
+JOINT_TRAJECTORY = ActionSpec("arm/joint_trajectory", lcmtypes.joint_trajectory_goal_t,
+                              lcmtypes.joint_trajectory_feedback_t, lcmtypes.joint_trajectory_result_t,
+                              server="arm", clients=_ARM_CLIENTS,
+                              description="splined joint-space trajectory through key frames")
+TUCK = ActionSpec("arm/tuck", lcmtypes.tuck_goal_t, lcmtypes.arm_motion_feedback_t, lcmtypes.tuck_result_t,
+                  server="arm", clients=_ARM_CLIENTS,
+                  description="tuck/untuck each arm with the PR2 tuck action's safe ordering")
+VELOCITY_PRIORITY = ActionSpec("arm/velocity_priority", lcmtypes.velocity_priority_goal_t,
+                               lcmtypes.velocity_priority_feedback_t, lcmtypes.velocity_priority_result_t,
+                               server="arm", clients=_ARM_CLIENTS,
+                               description="compliant Cartesian waypoints on a strict schedule")
+POSITION_PRIORITY = ActionSpec("arm/position_priority", lcmtypes.position_priority_goal_t,
+                               lcmtypes.position_priority_feedback_t, lcmtypes.position_priority_result_t,
+                               server="arm", clients=_ARM_CLIENTS,
+                               description="straight-line tool move that pushes through resistance")
+SAFE_MOVE = ActionSpec("arm/safe_move", lcmtypes.safe_move_goal_t, lcmtypes.arm_motion_feedback_t,
+                       lcmtypes.safe_move_result_t, server="arm", clients=_ARM_CLIENTS,
+                       description="collision-free move to joint angles (self and sensed scene)")
+SPINE = ActionSpec("arm/spine", lcmtypes.spine_goal_t, lcmtypes.arm_motion_feedback_t, lcmtypes.spine_result_t,
+                   server="arm", clients=_ARM_CLIENTS, description="torso height")
+MOVE_HEAD = ActionSpec("arm/move_head", lcmtypes.move_head_goal_t, lcmtypes.arm_motion_feedback_t,
+                       lcmtypes.head_result_t, server="arm", clients=_ARM_CLIENTS,
+                       description="head pan/tilt key frames")
+LOOK_AT = ActionSpec("arm/look_at", lcmtypes.look_at_goal_t, lcmtypes.arm_motion_feedback_t,
+                     lcmtypes.head_result_t, server="arm", clients=_ARM_CLIENTS,
+                     description="point the head camera at a point in any frame")
+ARM_ACTIONS: tuple[ActionSpec, ...] = (JOINT_TRAJECTORY, TUCK, VELOCITY_PRIORITY, POSITION_PRIORITY, SAFE_MOVE,
+                                       SPINE, MOVE_HEAD, LOOK_AT)
 # --- services/gripper actions ---
-GRIPPER_ACTIONS: tuple[ActionSpec, ...] = ()
+GRIPPER = ActionSpec("gripper", lcmtypes.gripper_goal_t, lcmtypes.gripper_feedback_t, lcmtypes.gripper_result_t,
+                     server="gripper", clients=("executive", "benchmarks"),
+                     description="gripper to a gap with a maximum effort; closing on an object succeeds, holding")
+GRIPPER_WAIT_FOR_EVENT = ActionSpec("gripper/wait_for_event", lcmtypes.gripper_wait_goal_t, lcmtypes.empty_t,
+                                    lcmtypes.gripper_wait_result_t, server="gripper", clients=("executive",),
+                                    description="ends at the first chosen gripper event (contact, bump, slip)")
+GRIPPER_ACTIONS: tuple[ActionSpec, ...] = (GRIPPER, GRIPPER_WAIT_FOR_EVENT)
 # --- services/base actions ---
-BASE_ACTIONS: tuple[ActionSpec, ...] = ()
+NAVIGATE = ActionSpec("base/navigate", lcmtypes.navigate_goal_t, lcmtypes.navigate_feedback_t,
+                      lcmtypes.navigate_result_t, server="base", clients=("executive", "benchmarks"),
+                      description="obstacle-aware navigation to a pose in any frame (needs tucked arms)")
+NAVIGATE_REFINED = ActionSpec("base/navigate_refined", lcmtypes.navigate_goal_t, lcmtypes.navigate_feedback_t,
+                              lcmtypes.navigate_result_t, server="base", clients=("executive", "benchmarks"),
+                              description="direct odometry-only move to a nearby pose (no obstacle check)")
+BASE_ACTIONS: tuple[ActionSpec, ...] = (NAVIGATE, NAVIGATE_REFINED)
 # --- services/perception actions ---
-PERCEPTION_ACTIONS: tuple[ActionSpec, ...] = ()
+_PERCEPTION_CLIENTS = ("executive", "learner", "tests", "benchmarks")
+DETECT_TAGS = ActionSpec("perception/detect_tags", lcmtypes.detect_tags_goal_t, lcmtypes.empty_t,
+                         lcmtypes.detect_tags_result_t, server="perception", clients=_PERCEPTION_CLIENTS,
+                         description="look for ArUco tags (optionally until given ids are seen); 6-DoF poses")
+DETECT_FACE = ActionSpec("perception/detect_face", lcmtypes.detect_face_goal_t, lcmtypes.empty_t,
+                         lcmtypes.detect_face_result_t, server="perception", clients=_PERCEPTION_CLIENTS,
+                         description="find a face and create a named frame at it; no face is found=false")
+RGBD_SNAPSHOT = ActionSpec("perception/snapshot", lcmtypes.rgbd_snapshot_goal_t, lcmtypes.empty_t,
+                           lcmtypes.rgbd_snapshot_result_t, server="perception", clients=_PERCEPTION_CLIENTS,
+                           description="registered RGB, depth (and hi-res RGB) with the point cloud in any frame")
+PERCEPTION_ACTIONS: tuple[ActionSpec, ...] = (DETECT_TAGS, DETECT_FACE, RGBD_SNAPSHOT)
 
 ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,
                                    *BASE_ACTIONS, *PERCEPTION_ACTIONS)
@@ -108,7 +158,7 @@ TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
             "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
-            ("arm", "gripper", "robot_state"),
+            ("arm", "gripper", "robot_state", "base"),
             "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps"),
     Channel("base/odom", lcmtypes.odometry_t, "sim_bridge", ODOM_HZ, ("base", "robot_state"),
             "wheel odometry (drifts), odom -> base_footprint"),
@@ -139,7 +189,7 @@ TOPICS: tuple[Channel, ...] = (
             "base velocity in the base frame; stops after 0.2 s without a command"),
     Channel("gripper/command", lcmtypes.gripper_command_t, "gripper", None, ("sim_bridge",),
             "gripper gap (m) with a maximum effort (N)"),
-    Channel("run_stop", lcmtypes.run_stop_t, "operator", None, ("sim_bridge",),
+    Channel("run_stop", lcmtypes.run_stop_t, "operator", None, ("sim_bridge", "arm", "gripper", "base"),
             "engaged: every joint holds and the base stops until released"),
     Channel("sim/ground_truth", lcmtypes.ground_truth_t, "sim_bridge", GROUND_TRUTH_HZ,
             ("tests", "experiments"),
@@ -153,18 +203,44 @@ TOPICS: tuple[Channel, ...] = (
 )
 
 
+# --- executive topics ---
+EXECUTIVE_TOPICS: tuple[Channel, ...] = (
+    Channel("executive/command", lcmtypes.executive_command_t, "rosco CLI", None, ("executive",),
+            "run a behavior or one node, stop, step, continue"),
+    Channel("executive/status", lcmtypes.executive_status_t, "executive", 2.0, ("rosco CLI",),
+            "the run: active node path, each node's outcome and duration, abort reason (also on change)"),
+    Channel("executive/trigger", lcmtypes.trigger_t, "rosco trigger", None, ("executive",),
+            "wakes `trigger` nodes"),
+)
 # --- services/arm topics ---
 ARM_TOPICS: tuple[Channel, ...] = ()
 # --- services/gripper topics ---
-GRIPPER_TOPICS: tuple[Channel, ...] = ()
+GRIPPER_TOPICS: tuple[Channel, ...] = (
+    Channel("gripper/events", lcmtypes.gripper_event_t, "gripper", None, ("executive", "lcm-spy"),
+            "contact, bump and slip events of both grippers at the service's thresholds"),
+    Channel("gripper/left/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
+            "left gripper: fingertip force above baseline, high-passed acceleration, slip, holding"),
+    Channel("gripper/right/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
+            "right gripper: fingertip force above baseline, high-passed acceleration, slip, holding"),
+)
 # --- services/base topics ---
-BASE_TOPICS: tuple[Channel, ...] = ()
+BASE_TOPICS: tuple[Channel, ...] = (
+    Channel("base/pose", lcmtypes.base_pose_t, "base", LASER_HZ, ("executive", "lcm-spy"),
+            "the localizer's estimate of base_footprint in the map, one per laser scan"),
+    Channel("base/initial_pose", lcmtypes.base_pose_t, "operator", None, ("base",),
+            "where the base is (\"2D pose estimate\"): the localizer searches around it"),
+)
 # --- services/perception topics ---
-PERCEPTION_TOPICS: tuple[Channel, ...] = ()
+PERCEPTION_TOPICS: tuple[Channel, ...] = (
+    Channel("perception/tags", lcmtypes.tag_detections_t, "perception", None, ("executive", "rosco spy"),
+            "every capture's ArUco tags with their poses (--tag-hz loop and detect_tags goals)"),
+    Channel("clicked_point", lcmtypes.point_stamped_t, "rosco click", None, ("executive",),
+            "a 3D point a person picked, in header.frame_id (create_origin waits for one)"),
+)
 
 
 def all_channels() -> list[Channel]:
-    channels = [*TOPICS, *ARM_TOPICS, *GRIPPER_TOPICS, *BASE_TOPICS, *PERCEPTION_TOPICS]
+    channels = [*TOPICS, *EXECUTIVE_TOPICS, *ARM_TOPICS, *GRIPPER_TOPICS, *BASE_TOPICS, *PERCEPTION_TOPICS]
     for action in ACTIONS:
         channels.extend(action.channels())
     return channels

@@ -15,6 +15,7 @@ COMMAND_MODULES = (
     "rosco.ping",
     "rosco.spy",
     "rosco.logs",
+    "executive.cli",
     "benchmarks.cli",
     "rosco.demo",
 )
@@ -41,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
         return err.exit_code
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # e.g. `rosco blocks | head`: the reader has what it wanted
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -22,3 +22,8 @@ processes:
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3
+  - name: executive
+    module: executive
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3

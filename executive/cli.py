@@ -1,0 +1,199 @@
+"""The executive's commands: run, stop, step, continue, status, validate, blocks, trigger."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import threading
+import time
+import uuid
+from contextlib import ExitStack
+from pathlib import Path
+
+from lcmtypes import executive_command_t, executive_status_t, trigger_t
+
+from executive.behavior import BehaviorError, load_behavior
+from executive.blocks import registry
+from executive.schema import behavior_schema
+from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
+from rosco.bus import Bus
+from rosco.errors import UserError
+
+EXIT_CODES = {"succeeded": 0, "aborted": 1, "invalid": 2, "preempted": 3}
+OTHER_OUTCOME_EXIT = 4
+EXECUTIVE_WAIT_S = 15.0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    run = subparsers.add_parser("run", help="run a behavior (or one node of it) on the executive")
+    run.add_argument("file", type=Path)
+    run.add_argument("--node", help="run only this node (its path, e.g. grasp/close_gripper)")
+    run.add_argument("--step", action="store_true", help="wait for `rosco step` before each node")
+    run.add_argument("--launch", metavar="SET", help="bring this launch set up for the run, take it down after")
+    run.set_defaults(func=run_behavior)
+    for name, what in (("stop", "stop the run: the active node is cancelled, motion halts"),
+                       ("step", "let the next node start (step mode)"),
+                       ("continue", "leave step mode: run the rest on its own")):
+        p = subparsers.add_parser(name, help=what)
+        p.set_defaults(func=lambda args, command=name: send(command))
+    status = subparsers.add_parser("status", help="the executive's status")
+    status.add_argument("--follow", action="store_true", help="keep printing changes until Ctrl-C")
+    status.set_defaults(func=show_status)
+    validate = subparsers.add_parser("validate", help="check behavior files without running them")
+    validate.add_argument("files", nargs="+", type=Path)
+    validate.set_defaults(func=validate_files)
+    blocks = subparsers.add_parser("blocks", help="the building blocks and their parameters")
+    group = blocks.add_mutually_exclusive_group()
+    group.add_argument("--json", action="store_true", help="as JSON")
+    group.add_argument("--schema", action="store_true", help="the JSON Schema of behavior files")
+    blocks.set_defaults(func=list_blocks)
+    trigger = subparsers.add_parser("trigger", help="wake `trigger` nodes")
+    trigger.add_argument("name", nargs="?", default="", help="which trigger (default: any)")
+    trigger.set_defaults(func=send_trigger)
+
+
+def send(command: str, **fields: object) -> int:
+    with Bus("rosco-cli") as bus:
+        msg = executive_command_t()
+        msg.command = command
+        for key, value in fields.items():
+            setattr(msg, key, value)
+        bus.publish(COMMAND_CHANNEL, msg)
+    return 0
+
+
+def send_trigger(args: argparse.Namespace) -> int:
+    with Bus("rosco-cli") as bus:
+        msg = trigger_t()
+        msg.name = args.name
+        bus.publish("executive/trigger", msg)
+    return 0
+
+
+class StatusFollower:
+    """The newest executive status, with a wait for the next change."""
+
+    def __init__(self, bus: Bus) -> None:
+        self.latest: executive_status_t | None = None
+        self._cond = threading.Condition()
+        bus.subscribe(STATUS_CHANNEL, executive_status_t, self._on_status)
+
+    def _on_status(self, msg: executive_status_t) -> None:
+        with self._cond:
+            self.latest = msg
+            self._cond.notify_all()
+
+    def wait(self, timeout: float) -> executive_status_t | None:
+        with self._cond:
+            self._cond.wait(timeout)
+            return self.latest
+
+
+def run_behavior(args: argparse.Namespace) -> int:
+    behavior = load_behavior(args.file.resolve())  # BehaviorError: printed, exit 2, nothing runs
+    if args.node and args.node not in dict(behavior.walk()):
+        raise UserError(f"{args.file}: no node '{args.node}'; nodes: {', '.join(p for p, _ in behavior.walk())}")
+    with ExitStack() as stack:
+        if args.launch:
+            from rosco.launch.handle import launched
+
+            print(f"== launching '{args.launch}'", flush=True)
+            stack.enter_context(launched(args.launch))
+        bus = stack.enter_context(Bus("rosco-run"))
+        follower = StatusFollower(bus)
+        deadline = time.monotonic() + EXECUTIVE_WAIT_S
+        while follower.latest is None:
+            if time.monotonic() > deadline:
+                raise UserError(f"no executive answered on {bus.url} within {EXECUTIVE_WAIT_S:g} s: "
+                                "start one (`rosco launch default`) or use --launch default")
+            follower.wait(0.2)
+        if follower.latest.state != "idle":
+            raise UserError(f"the executive is busy with '{follower.latest.behavior}' ({follower.latest.state}): "
+                            "`rosco stop` it first")
+        run_id = uuid.uuid4().hex[:8]
+        cmd = executive_command_t()
+        cmd.command, cmd.file, cmd.node = ("run_node" if args.node else "run"), str(args.file.resolve()), args.node or ""
+        cmd.step_mode, cmd.run_id = args.step, run_id
+        bus.publish(COMMAND_CHANNEL, cmd)
+        if args.step:
+            print("step mode: `rosco step` starts the next node, `rosco continue` runs the rest", flush=True)
+        return follow_run(bus, follower, run_id)
+
+
+def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:
+    """Prints each node as it starts and ends; returns the exit code of the outcome."""
+    printed: dict[str, str] = {}
+    stop_sent = False
+    try:
+        while True:
+            status = follower.wait(0.5)
+            if status is None or status.run_id != run_id:
+                continue
+            for node in status.nodes:
+                key = f"{node.status}:{node.outcome}"
+                if printed.get(node.path) == key or node.status == "pending":
+                    continue
+                printed[node.path] = key
+                if node.status == "active":
+                    print(f"  > {node.path} ({node.block})", flush=True)
+                else:
+                    why = f": {node.reason}" if node.reason and node.outcome != "succeeded" else ""
+                    print(f"  < {node.path} -> {node.outcome} ({node.duration_s:.1f} s){why}", flush=True)
+            if status.state == "idle" and status.last_outcome:
+                why = f" ({status.reason})" if status.reason and status.last_outcome != "succeeded" else ""
+                print(f"{status.behavior}: {status.last_outcome}{why}", flush=True)
+                return EXIT_CODES.get(status.last_outcome, OTHER_OUTCOME_EXIT)
+    except KeyboardInterrupt:
+        if not stop_sent:
+            print("stopping the run ...", file=sys.stderr, flush=True)
+            cmd = executive_command_t()
+            cmd.command = "stop"
+            bus.publish(COMMAND_CHANNEL, cmd)
+        return follow_run(bus, follower, run_id)
+
+
+def show_status(args: argparse.Namespace) -> int:
+    with Bus("rosco-status") as bus:
+        follower = StatusFollower(bus)
+        status = follower.wait(3.0)
+        if status is None:
+            raise UserError(f"no executive status heard on {bus.url}: is the executive running? (`rosco ps`)")
+        while True:
+            print(f"{status.state}  behavior={status.behavior or '-'}  active={status.active_path or '-'}  "
+                  f"last={status.last_outcome or '-'}{'  reason=' + status.reason if status.reason else ''}", flush=True)
+            if not args.follow:
+                return 0
+            status = follower.wait(5.0)
+
+
+def validate_files(args: argparse.Namespace) -> int:
+    bad = 0
+    for path in args.files:
+        try:
+            behavior = load_behavior(path)
+        except BehaviorError as err:
+            bad += 1
+            print(err, file=sys.stderr)
+        else:
+            print(f"ok: {path} ({behavior.name}, {len(behavior.walk())} nodes)")
+    return 2 if bad else 0
+
+
+def list_blocks(args: argparse.Namespace) -> int:
+    blocks = registry()
+    if args.schema:
+        print(json.dumps(behavior_schema(), indent=2))
+        return 0
+    if args.json:
+        print(json.dumps({name: {"doc": b.doc, "outcomes": list(b.all_outcomes()), "container": b.container,
+                                 "params": {p.name: p.schema() for p in b.params}}
+                          for name, b in sorted(blocks.items())}, indent=2))
+        return 0
+    for name, block in sorted(blocks.items()):
+        if name.startswith("test_"):
+            continue
+        print(f"{name}: {block.doc}")
+        print(f"    outcomes: {', '.join(block.all_outcomes())}{'  (holds a child machine)' if block.container else ''}")
+        for param in block.params:
+            print(f"    {param.name}: {param.describe()} - {param.doc}")
+    return 0

@@ -1,0 +1,138 @@
+"""The executive process: runs behaviors on command over LCM and publishes its status.
+
+Commands (`executive/command`): run a behavior file, run one node of it, stop, step,
+continue. Status (`executive/status`, on every change and at 2 Hz): the active node's path
+in the hierarchy, each node's outcome and duration, the reason for an abort.
+"""
+from __future__ import annotations
+
+import threading
+import uuid
+
+from lcmtypes import executive_command_t, executive_status_t, node_status_t
+
+from executive.behavior import BehaviorError, load_behavior
+from executive.engine import Executor, run_node
+from executive.services import Services
+from rosco.process import ProcessContext
+
+STATUS_PERIOD_S = 0.5
+COMMAND_CHANNEL, STATUS_CHANNEL = "executive/command", "executive/status"
+
+
+class ExecutiveService:
+    """One run at a time; every change of it is published."""
+
+    def __init__(self, ctx: ProcessContext) -> None:
+        self.ctx = ctx
+        self.services = Services(ctx.bus, ctx.clock)
+        self._lock = threading.RLock()  # _set() is also called with it held
+        self._executor: Executor | None = None
+        self._node_cancel: threading.Event | None = None
+        self.status = executive_status_t()
+        self.status.state = "idle"
+        ctx.bus.subscribe(COMMAND_CHANNEL, executive_command_t, self._on_command)
+
+    def _on_command(self, cmd: executive_command_t) -> None:
+        handler = {"run": self._run, "run_node": self._run, "stop": self.stop_run, "step": self._step,
+                   "continue": self._continue}.get(cmd.command)
+        if handler is None:
+            self.ctx.log.warning("unknown executive command %r", cmd.command)
+            return
+        handler(cmd)
+
+    def _run(self, cmd: executive_command_t) -> None:
+        with self._lock:
+            if self.status.state in ("running", "paused", "stopping"):
+                self.ctx.log.warning("ignored '%s %s': a run is in progress (%s)", cmd.command, cmd.file,
+                                     self.status.behavior)
+                return
+            run_id = cmd.run_id or uuid.uuid4().hex[:8]
+            self._set(behavior=cmd.file, run_id=run_id, state="running", active_path="", last_outcome="",
+                      reason="", nodes=[])
+        threading.Thread(target=self._execute, args=(cmd, run_id), daemon=True, name="run").start()
+
+    def _execute(self, cmd: executive_command_t, run_id: str) -> None:
+        try:
+            behavior = load_behavior(cmd.file)
+        except BehaviorError as err:
+            self._set(state="idle", last_outcome="invalid", reason=str(err))
+            return
+        if cmd.command == "run_node":
+            states = dict(behavior.walk())
+            if cmd.node not in states:
+                self._set(state="idle", last_outcome="invalid",
+                          reason=f"{cmd.file}: no node '{cmd.node}'; nodes: {', '.join(states)}")
+                return
+            self._node_cancel = threading.Event()
+            self._set(active_path=cmd.node, behavior=behavior.name)
+            outcome, reason = run_node(states[cmd.node], cmd.node, self.services, self._node_cancel)
+            self._set(state="idle", active_path="", last_outcome=outcome, reason=reason,
+                      nodes=[_node(cmd.node, states[cmd.node].block.name, "done", outcome, 0.0, reason)])
+            return
+        executor = Executor(behavior, self.services, step_mode=cmd.step_mode, on_status=self._on_progress)
+        with self._lock:
+            self._executor = executor
+        self._set(behavior=behavior.name, state="paused" if cmd.step_mode else "running")
+        outcome = executor.run()
+        with self._lock:
+            self._executor = None
+        self._on_progress(executor)
+        self._set(state="idle", active_path="", last_outcome=outcome, reason=executor.reason)
+
+    def _on_progress(self, executor: Executor) -> None:
+        nodes = [_node(n.path, n.block, n.status, n.outcome, n.duration_s, n.reason) for n in executor.nodes.values()]
+        active = [n.path for n in executor.nodes.values() if n.status == "active"]
+        self._set(nodes=nodes, active_path=max(active, key=len) if active else "")
+
+    def stop_run(self, _cmd: executive_command_t | None = None) -> None:
+        with self._lock:
+            executor, node_cancel = self._executor, self._node_cancel
+        if executor is not None:
+            self._set(state="stopping")
+            executor.stop()
+        if node_cancel is not None:
+            node_cancel.set()
+
+    def _step(self, _cmd: executive_command_t) -> None:
+        if self._executor is not None:
+            self._executor.step()
+
+    def _continue(self, _cmd: executive_command_t) -> None:
+        if self._executor is not None:
+            self._set(state="running")
+            self._executor.resume()
+
+    def _set(self, **fields: object) -> None:
+        with self._lock:
+            for key, value in fields.items():
+                setattr(self.status, key, value)
+            self.status.n = len(self.status.nodes)
+            self.status.header.utime = self.ctx.clock.now_utime()
+            self.ctx.bus.publish(STATUS_CHANNEL, self.status)
+
+    def heartbeat(self) -> None:
+        self._set()
+
+
+def _node(path: str, block: str, status: str, outcome: str, duration: float, reason: str) -> node_status_t:
+    node = node_status_t()
+    node.path, node.block, node.status, node.outcome = path, block, status, outcome
+    node.duration_s, node.reason = duration, reason
+    return node
+
+
+def main() -> None:
+    ctx = ProcessContext("executive")
+    service = ExecutiveService(ctx)
+    ctx.bus.start()
+    ctx.log.info("executive ready on %s", ctx.bus.url)
+    while not ctx.stop.wait(STATUS_PERIOD_S):  # wall time: a status heartbeat, like the actions'
+        service.heartbeat()
+    service.stop_run()
+    service.services.close()
+    ctx.close()
+
+
+if __name__ == "__main__":
+    main()

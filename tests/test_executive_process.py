@@ -1,0 +1,102 @@
+"""The executive as a process, driven by the CLI: run, run one node, stop, step, trigger."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from lcmtypes import executive_command_t, executive_status_t
+
+from rosco.bus import Bus
+from tests.support import wait_for
+
+BEHAVIOR = """
+format: 1
+name: chores
+start: nap
+states:
+  nap: {block: sleep, params: {seconds: 0.2}, transitions: {succeeded: wait, aborted: aborted}}
+  wait: {block: trigger, params: {name: go, timeout: 20}, transitions: {succeeded: hello, aborted: aborted, timed_out: aborted}}
+  hello: {block: speak, params: {text: "all done", wav_file: SPEECH}, transitions: {succeeded: succeeded, aborted: aborted}}
+"""
+LONG = """
+format: 1
+name: long
+start: nap
+states:
+  nap: {block: sleep, params: {seconds: 60}, transitions: {succeeded: succeeded, aborted: aborted}}
+"""
+
+
+def rosco(*args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "rosco.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def write(tmp_path: Path, text: str, name: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text.replace("SPEECH", str(tmp_path / "speech.wav")))
+    return path
+
+
+def test_a_run_prints_each_node_waits_for_its_trigger_and_exits_0(processes, tmp_path):
+    processes.python("-m", "executive")
+    run = rosco("run", str(write(tmp_path, BEHAVIOR, "chores.yaml")))
+    with Bus("trigger-test") as bus:
+        statuses: list[executive_status_t] = []
+        bus.subscribe("executive/status", executive_status_t, statuses.append)
+        assert wait_for(lambda: statuses and statuses[-1].active_path == "wait", 20)
+    assert subprocess.run([sys.executable, "-m", "rosco.cli", "trigger", "go"], timeout=20).returncode == 0
+    out, err = run.communicate(timeout=30)
+    assert run.returncode == 0, out + err
+    assert "  > nap (sleep)" in out and "  < wait -> succeeded" in out
+    assert "chores: succeeded" in out
+
+
+def test_an_invalid_behavior_is_refused_before_anything_runs(processes, tmp_path):
+    bad = write(tmp_path, LONG.replace("seconds: 60", "seconds: -1"), "bad.yaml")
+    done = subprocess.run([sys.executable, "-m", "rosco.cli", "run", str(bad)], capture_output=True, text=True,
+                          timeout=30)
+    assert done.returncode == 2
+    assert f"{bad}:6: state 'nap': field 'params.seconds'" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_stop_preempts_the_active_node_at_once(processes, tmp_path):
+    processes.python("-m", "executive")
+    run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
+    with Bus("stop-test") as bus:
+        statuses: list[tuple[float, executive_status_t]] = []
+        bus.subscribe("executive/status", executive_status_t, lambda m: statuses.append((time.monotonic(), m)))
+        assert wait_for(lambda: statuses and statuses[-1][1].active_path == "nap", 20)
+        stop = executive_command_t()
+        stop.command = "stop"
+        sent = time.monotonic()
+        bus.publish("executive/command", stop)
+        assert wait_for(lambda: any(m.nodes and m.nodes[0].outcome == "preempted" for _, m in statuses), 5)
+        preempted_at = next(t for t, m in statuses if m.nodes and m.nodes[0].outcome == "preempted")
+    out, _ = run.communicate(timeout=20)
+    assert run.returncode == 3 and "long: preempted" in out
+    assert preempted_at - sent < 0.1, f"the node was preempted {1e3 * (preempted_at - sent):.0f} ms after stop"
+
+
+def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
+    processes.python("-m", "executive")
+    path = write(tmp_path, BEHAVIOR, "chores.yaml")
+    single = subprocess.run([sys.executable, "-m", "rosco.cli", "run", str(path), "--node", "hello"],
+                            capture_output=True, text=True, timeout=30)
+    assert single.returncode == 0, single.stdout + single.stderr
+    assert "  < hello -> succeeded" in single.stdout and "nap" not in single.stdout
+    stepped = rosco("run", str(path), "--step")
+    with Bus("step-test") as bus:
+        statuses: list[executive_status_t] = []
+        bus.subscribe("executive/status", executive_status_t, statuses.append)
+        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
+        time.sleep(0.5)  # without a step, the 0.2 s nap must not have run
+        assert statuses[-1].nodes[0].outcome == ""
+        subprocess.run([sys.executable, "-m", "rosco.cli", "step"], timeout=20)
+        assert wait_for(lambda: statuses[-1].active_path == "wait", 10)
+        subprocess.run([sys.executable, "-m", "rosco.cli", "continue"], timeout=20)
+        subprocess.run([sys.executable, "-m", "rosco.cli", "trigger"], timeout=20)
+    out, err = stepped.communicate(timeout=30)
+    assert stepped.returncode == 0, out + err

@@ -13,7 +13,7 @@ from typing import Any
 # unit written -> (SI unit, factor to SI)
 UNITS: dict[str, tuple[str, float]] = {
     "deg": ("rad", math.pi / 180.0), "cm": ("m", 0.01), "m": ("m", 1.0), "s": ("s", 1.0),
-    "N": ("N", 1.0), "m/s": ("m/s", 1.0), "deg/s": ("rad/s", math.pi / 180.0), "m/s2": ("m/s2", 1.0),
+    "N": ("N", 1.0), "Nm": ("N m", 1.0), "m/s": ("m/s", 1.0), "deg/s": ("rad/s", math.pi / 180.0), "m/s2": ("m/s2", 1.0),
     "": ("", 1.0),
 }
 KINDS = ("float", "int", "bool", "str", "frame", "choice", "list")

@@ -64,15 +64,21 @@ class Services:
                 names = list(self._named)
             self._send_named(names)
 
-    def call(self, spec: ActionSpec, goal: Any, cancelled: threading.Event, server_timeout: float = 10.0) -> Any:
-        """Sends a goal and waits for it, cancelling it if the node is cancelled."""
+    def call(self, spec: ActionSpec, goal: Any, cancelled: threading.Event, timeout: float | None = None,
+             server_timeout: float = 10.0) -> tuple[Any, bool]:
+        """Sends a goal and waits for it; cancels it if the node is cancelled or `timeout` (sim s) passes.
+
+        Returns the goal handle and whether the timeout ended it.
+        """
         handle = self.client(spec).send_goal(goal, server_timeout=server_timeout)
+        started = self.clock.now()
         while not handle.wait(0.02):
-            if cancelled.is_set():
+            late = timeout is not None and self.clock.now() - started > timeout
+            if cancelled.is_set() or late:
                 handle.cancel()
                 handle.wait(2.0)
-                break
-        return handle
+                return handle, late and not cancelled.is_set()
+        return handle, False
 
     def close(self) -> None:
         self._stop.set()

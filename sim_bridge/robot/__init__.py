@@ -13,7 +13,6 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
 
 PR2_URDF = Path(__file__).resolve().with_name("pr2.urdf")
 
@@ -153,6 +152,8 @@ class PR2Body:
 
     def reset_joints(self, positions: dict[str, float]) -> None:
         """Teleport joints (zero velocity); for set-up only, not for motion during a run."""
+        import pybullet as p
+
         for name, position in positions.items():
             p.resetJointState(self.body_id, self.joint_index[name], position, 0.0, physicsClientId=self.client)
 
@@ -174,6 +175,8 @@ def load_pr2(
     command each one every step (position control for torso, head and fingers; bounded torque or
     bounded-force position control for the arms). URDF joint damping is applied by PyBullet.
     """
+    import pybullet as p  # here, so the services' kinematics can use this module without PyBullet
+
     body_id = p.loadURDF(
         str(PR2_URDF),
         basePosition=base_xyz,

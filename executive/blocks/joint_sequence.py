@@ -1,0 +1,49 @@
+"""joint_sequence: a splined joint-space trajectory through key frames, for one or both arms."""
+from __future__ import annotations
+
+from typing import Any
+
+from lcmtypes import joint_key_frame_t, joint_trajectory_goal_t
+
+from executive.blocks import Block, BlockContext, register
+from executive.blocks._motion import call
+from executive.params import Param
+from rosco.channels import JOINT_TRAJECTORY
+from sim_bridge.robot import ARM_JOINTS
+
+ANGLES = Param("angle", "float", "joint angle", unit="deg", minimum=-3600.0, maximum=3600.0)
+
+
+@register
+class JointSequence(Block):
+    name = "joint_sequence"
+    doc = ("Moves one or both arms through key frames (7 angles per arm in degrees, shoulder pan to wrist "
+           "roll), each reached `time` seconds after the previous one. Key frames outside the joint limits "
+           "or faster than the joints can go are refused, naming the key frame and joint.")
+    params = (Param("key_frames", "list", "the key frames", item=(
+                  Param("left", "list", "left arm angles (7)", None, item=ANGLES),
+                  Param("right", "list", "right arm angles (7)", None, item=ANGLES),
+                  Param("time", "float", "seconds from the previous key frame", 3.0, unit="s",
+                        minimum=0.1, maximum=120.0))),
+              Param("max_effort", "float", "effort cap per joint (0: each joint's limit)", 0.0, unit="Nm",
+                    minimum=0.0, maximum=100.0))
+
+    def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
+        goal = joint_trajectory_goal_t()
+        elapsed = 0.0
+        for index, frame in enumerate(params["key_frames"]):
+            elapsed += frame["time"]
+            key = joint_key_frame_t()
+            key.time_from_start = elapsed
+            for side in ("left", "right"):
+                angles = frame[side]
+                if angles is None:
+                    continue
+                if len(angles) != 7:
+                    return ctx.abort(f"key frame {index + 1}: {side} needs 7 angles, got {len(angles)}")
+                key.name += ARM_JOINTS[side]
+                key.position += angles
+            key.n = len(key.name)
+            goal.key_frames.append(key)
+        goal.n, goal.max_effort = len(goal.key_frames), params["max_effort"]
+        return call(ctx, JOINT_TRAJECTORY, goal)[0]

@@ -26,7 +26,9 @@ EXECUTIVE_WAIT_S = 15.0
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="run a behavior (or one node of it) on the executive")
-    run.add_argument("file", type=Path)
+    run.add_argument("file", type=Path, nargs="?", help="the behavior file (default: the deployment's)")
+    run.add_argument("--deployment", help="run on this deployment: task_frame is its tag's pose and offset")
+    run.add_argument("--home", default="default", help="the home of the deployment (default: default)")
     run.add_argument("--node", help="run only this node (its path, e.g. grasp/close_gripper)")
     run.add_argument("--step", action="store_true", help="wait for `rosco step` before each node")
     run.add_argument("--launch", metavar="SET", help="bring this launch set up for the run, take it down after")
@@ -90,6 +92,17 @@ class StatusFollower:
 
 
 def run_behavior(args: argparse.Namespace) -> int:
+    if args.deployment:
+        from services.perception.deployments import DeploymentStore, behavior_path
+
+        deployment = DeploymentStore(args.home).get(args.deployment)
+        found = behavior_path(deployment.behavior)
+        if args.file is None:
+            if found is None:
+                raise UserError(f"deployment '{args.deployment}' runs {deployment.behavior}, which does not exist")
+            args.file = found
+    if args.file is None:
+        raise UserError("name a behavior file, or --deployment NAME")
     behavior = load_behavior(args.file.resolve())  # BehaviorError: printed, exit 2, nothing runs
     if args.node and args.node not in dict(behavior.walk()):
         raise UserError(f"{args.file}: no node '{args.node}'; nodes: {', '.join(p for p, _ in behavior.walk())}")
@@ -114,6 +127,7 @@ def run_behavior(args: argparse.Namespace) -> int:
         cmd = executive_command_t()
         cmd.command, cmd.file, cmd.node = ("run_node" if args.node else "run"), str(args.file.resolve()), args.node or ""
         cmd.step_mode, cmd.run_id = args.step, run_id
+        cmd.deployment, cmd.home = args.deployment or "", args.home
         bus.publish(COMMAND_CHANNEL, cmd)
         if args.step:
             print("step mode: `rosco step` starts the next node, `rosco continue` runs the rest", flush=True)

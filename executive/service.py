@@ -9,14 +9,16 @@ from __future__ import annotations
 import threading
 import uuid
 
-from lcmtypes import executive_command_t, executive_status_t, node_status_t
+from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
 
 from executive.behavior import BehaviorError, load_behavior
 from executive.engine import Executor, run_node
 from executive.services import Services
+from rosco.channels import DETECT_TAGS
 from rosco.process import ProcessContext
 
 STATUS_PERIOD_S = 0.5
+TAG_SEARCH_S = 10.0
 COMMAND_CHANNEL, STATUS_CHANNEL = "executive/command", "executive/status"
 
 
@@ -58,6 +60,11 @@ class ExecutiveService:
         except BehaviorError as err:
             self._set(state="idle", last_outcome="invalid", reason=str(err))
             return
+        if cmd.deployment:
+            problem = self._bind_task_frame(cmd.deployment, cmd.home or "default")
+            if problem:
+                self._set(state="idle", last_outcome="aborted", reason=problem)
+                return
         if cmd.command == "run_node":
             states = dict(behavior.walk())
             if cmd.node not in states:
@@ -79,6 +86,25 @@ class ExecutiveService:
             self._executor = None
         self._on_progress(executor)
         self._set(state="idle", active_path="", last_outcome=outcome, reason=executor.reason)
+
+    def _bind_task_frame(self, name: str, home: str) -> str | None:
+        """task_frame := the deployment's tag pose composed with its offset (thesis 2.3)."""
+        from services.perception.deployments import DeploymentError, DeploymentStore
+
+        try:
+            deployment = DeploymentStore(home).get(name)
+        except DeploymentError as err:
+            return str(err)
+        tag = deployment.tag_frame
+        goal = detect_tags_goal_t()
+        goal.ids, goal.n, goal.timeout_s = [deployment.tag_id], 1, TAG_SEARCH_S
+        if tag not in self.services.frames.frames():
+            handle, _ = self.services.call(DETECT_TAGS, goal, threading.Event(), timeout=TAG_SEARCH_S + 5)
+            if handle.result is None or handle.result.n_missing:
+                return (f"deployment '{name}': tag {deployment.tag_id} is not in view: place the robot so its "
+                        "head camera sees the tag")
+        self.services.set_frame("task_frame", tag, deployment.offset.transform())
+        return None
 
     def _on_progress(self, executor: Executor) -> None:
         nodes = [_node(n.path, n.block, n.status, n.outcome, n.duration_s, n.reason) for n in executor.nodes.values()]

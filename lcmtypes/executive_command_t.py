@@ -16,11 +16,11 @@ class executive_command_t(object):
     "stop" (preempt the run), "step" (let the next node start), "continue" (leave step mode).
     """
 
-    __slots__ = ["header", "command", "file", "node", "step_mode", "run_id"]
+    __slots__ = ["header", "command", "file", "node", "step_mode", "run_id", "deployment", "home"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "boolean", "string"]
+    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "boolean", "string", "string", "string"]
 
-    __dimensions__ = [None, None, None, None, None, None]
+    __dimensions__ = [None, None, None, None, None, None, None, None]
 
     def __init__(self):
         self.header = lcmtypes.header_t()
@@ -44,6 +44,18 @@ class executive_command_t(object):
         self.run_id = ""
         """
         for run: wait for "step" before each node
+        LCM Type: string
+        """
+
+        self.deployment = ""
+        """
+        chosen by the sender, echoed in the status
+        LCM Type: string
+        """
+
+        self.home = ""
+        """
+        for run: bind task_frame to this deployment's tag and offset
         LCM Type: string
         """
 
@@ -74,6 +86,14 @@ class executive_command_t(object):
         buf.write(struct.pack('>I', len(__run_id_encoded)+1))
         buf.write(__run_id_encoded)
         buf.write(b"\0")
+        __deployment_encoded = self.deployment.encode('utf-8')
+        buf.write(struct.pack('>I', len(__deployment_encoded)+1))
+        buf.write(__deployment_encoded)
+        buf.write(b"\0")
+        __home_encoded = self.home.encode('utf-8')
+        buf.write(struct.pack('>I', len(__home_encoded)+1))
+        buf.write(__home_encoded)
+        buf.write(b"\0")
 
     @staticmethod
     def decode(data: bytes):
@@ -98,13 +118,17 @@ class executive_command_t(object):
         self.step_mode = bool(struct.unpack('b', buf.read(1))[0])
         __run_id_len = struct.unpack('>I', buf.read(4))[0]
         self.run_id = buf.read(__run_id_len)[:-1].decode('utf-8', 'replace')
+        __deployment_len = struct.unpack('>I', buf.read(4))[0]
+        self.deployment = buf.read(__deployment_len)[:-1].decode('utf-8', 'replace')
+        __home_len = struct.unpack('>I', buf.read(4))[0]
+        self.home = buf.read(__home_len)[:-1].decode('utf-8', 'replace')
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if executive_command_t in parents: return 0
         newparents = parents + [executive_command_t]
-        tmphash = (0x1cc98d443fa09343+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0xd74bf745575d545b+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -16,6 +16,8 @@ COMMAND_MODULES = (
     "rosco.spy",
     "rosco.logs",
     "executive.cli",
+    "executive.library",
+    "services.perception.cli",
     "benchmarks.cli",
     "rosco.demo",
 )

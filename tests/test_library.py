@@ -1,0 +1,58 @@
+"""The states library and stubs: saved nodes, running one, new behaviors, atomic writes."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from executive import library
+from executive.behavior import load_behavior
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def rosco(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rosco.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=REPO)
+
+
+def test_a_saved_node_is_listed_shown_run_and_removed(processes):
+    saved = rosco("library", "add", "short_nap", "--from", "tests/data/behaviors/nap.yaml", "--node", "nap")
+    assert saved.returncode == 0, saved.stderr
+    assert "short_nap" in rosco("library", "list").stdout
+    assert "block: sleep" in rosco("library", "show", "short_nap").stdout
+    processes.python("-m", "executive")
+    ran = rosco("library", "run", "short_nap")
+    assert ran.returncode == 0 and "short_nap: succeeded" in ran.stdout, ran.stdout + ran.stderr
+    assert rosco("library", "remove", "short_nap").returncode == 0
+    missing = rosco("library", "show", "short_nap")
+    assert missing.returncode == 2 and "no library entry 'short_nap'" in missing.stderr
+
+
+def test_new_behaviors_start_from_a_stub_and_are_never_overwritten(tmp_path):
+    target = tmp_path / "my_switch.yaml"
+    assert rosco("new", str(target), "--from", "situate").returncode == 0
+    behavior = load_behavior(target)
+    assert behavior.name == "my_switch" and behavior.machine.start == "tuck_arms"
+    before = target.read_text()
+    again = rosco("new", str(target))
+    assert again.returncode == 2 and "exists already" in again.stderr and target.read_text() == before
+    unknown = rosco("new", str(tmp_path / "x.yaml"), "--from", "nope")
+    assert unknown.returncode == 2 and "no stub 'nope'" in unknown.stderr
+
+
+def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
+    path = tmp_path / "entry.yaml"
+    library.write_atomically(path, "old: true\n")
+
+    def crash(_fd: int) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "fsync", crash)
+    with pytest.raises(OSError):
+        library.write_atomically(path, "new: true\n" * 1000)
+    assert path.read_text() == "old: true\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["entry.yaml"]

@@ -56,3 +56,17 @@ def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
         library.write_atomically(path, "new: true\n" * 1000)
     assert path.read_text() == "old: true\n"
     assert [p.name for p in tmp_path.iterdir()] == ["entry.yaml"]
+
+
+def test_graph_writes_mermaid_and_pictures_with_the_active_node(tmp_path):
+    mmd = tmp_path / "handoff.mmd"
+    done = rosco("graph", "behaviors/handoff.yaml", "-o", str(mmd), "--active", "wait_for_take/wait")
+    assert done.returncode == 0, done.stderr
+    text = mmd.read_text()
+    assert text.startswith("flowchart TD") and "-->|start|" in text
+    assert "style" in text and "wait_for_take/wait" in text
+    png = tmp_path / "handoff.png"
+    assert rosco("graph", "behaviors/handoff.yaml", "-o", str(png)).returncode == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = rosco("graph", "behaviors/handoff.yaml", "-o", str(tmp_path / "x.gif"))
+    assert bad.returncode == 2 and "write .svg, .png or .mmd" in bad.stderr

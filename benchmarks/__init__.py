@@ -4,5 +4,7 @@
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "action-latency": ("benchmarks.action_latency",
                        "raw LCM ping-pong vs. no-op action round trip between two processes"),
+    "executive": ("benchmarks.executive", "per-transition cost of a 1,000-node behavior vs. bare transitions; load time"),
     "sim": ("benchmarks.sim", "raw PyBullet vs. the full sim bridge (real-time factors), snapshot cost"),
+    "perception": ("benchmarks.perception", "tag pose errors at 1 m and 2 m, face frame error, snapshot round trip"),
 }

@@ -52,7 +52,7 @@ class Executor:
     """One run of a behavior (or of one node), with stop, step and continue."""
 
     def __init__(self, behavior: Behavior, services: Any, step_mode: bool = False,
-                 on_status: Callable[["Executor"], None] | None = None) -> None:
+                 on_status: Callable[["Executor", NodeStatus | None], None] | None = None) -> None:
         self.behavior, self.services = behavior, services
         self.on_status = on_status
         self.nodes: dict[str, NodeStatus] = {path: NodeStatus(path, st.block.name) for path, st in behavior.walk()}
@@ -104,7 +104,7 @@ class Executor:
         def enter(*_args: Any) -> None:
             node = self.nodes[path]
             node.status, node.outcome, node.reason, node.started = "active", "", "", self.services.clock.now()
-            self._publish()
+            self._publish(node)
             if state.child is None or state.block.container:
                 self._start_task(path, state)
         return enter
@@ -167,7 +167,7 @@ class Executor:
         node.duration_s = self.services.clock.now() - node.started
         if outcome == "aborted" and node.reason and not self.reason:
             self.reason = f"{path}: {node.reason}"
-        self._publish()
+        self._publish(node)
 
     # -- running ----------------------------------------------------------------
     @property
@@ -183,7 +183,7 @@ class Executor:
             if current != path and not current.startswith(path + "/"):
                 continue  # from a node that is no longer active
             self.model.trigger(f"{path}:{outcome}")
-        self._publish()
+        self._publish(None)
         return self.outcome
 
     def _entered_initial(self) -> None:
@@ -216,9 +216,9 @@ class Executor:
         self._step_mode = False
         self._step_gate.release()
 
-    def _publish(self) -> None:
+    def _publish(self, node: NodeStatus | None) -> None:
         if self.on_status is not None:
-            self.on_status(self)
+            self.on_status(self, node)
 
 
 def run_node(state: State, path: str, services: Any, cancelled: threading.Event | None = None) -> tuple[str, str]:

@@ -12,7 +12,7 @@ import uuid
 from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
 
 from executive.behavior import BehaviorError, load_behavior
-from executive.engine import Executor, run_node
+from executive.engine import Executor, NodeStatus, run_node
 from executive.services import Services
 from rosco.channels import DETECT_TAGS
 from rosco.process import ProcessContext
@@ -33,6 +33,7 @@ class ExecutiveService:
         self._node_cancel: threading.Event | None = None
         self.status = executive_status_t()
         self.status.state = "idle"
+        self._all_nodes: dict[str, NodeStatus] = {}
         ctx.bus.subscribe(COMMAND_CHANNEL, executive_command_t, self._on_command)
 
     def _on_command(self, cmd: executive_command_t) -> None:
@@ -50,8 +51,9 @@ class ExecutiveService:
                                      self.status.behavior)
                 return
             run_id = cmd.run_id or uuid.uuid4().hex[:8]
+            self._all_nodes = {}
             self._set(behavior=cmd.file, run_id=run_id, state="running", active_path="", last_outcome="",
-                      reason="", nodes=[])
+                      reason="", nodes=[], complete=True)
         threading.Thread(target=self._execute, args=(cmd, run_id), daemon=True, name="run").start()
 
     def _execute(self, cmd: executive_command_t, run_id: str) -> None:
@@ -84,8 +86,8 @@ class ExecutiveService:
         outcome = executor.run()
         with self._lock:
             self._executor = None
-        self._on_progress(executor)
-        self._set(state="idle", active_path="", last_outcome=outcome, reason=executor.reason)
+            self._set(state="idle", active_path="", last_outcome=outcome, reason=executor.reason,
+                      nodes=[_as_msg(n) for n in executor.nodes.values()], complete=True)
 
     def _bind_task_frame(self, name: str, home: str) -> str | None:
         """task_frame := the deployment's tag pose composed with its offset (thesis 2.3)."""
@@ -106,10 +108,14 @@ class ExecutiveService:
         self.services.set_frame("task_frame", tag, deployment.offset.transform())
         return None
 
-    def _on_progress(self, executor: Executor) -> None:
-        nodes = [_node(n.path, n.block, n.status, n.outcome, n.duration_s, n.reason) for n in executor.nodes.values()]
-        active = [n.path for n in executor.nodes.values() if n.status == "active"]
-        self._set(nodes=nodes, active_path=max(active, key=len) if active else "")
+    def _on_progress(self, executor: Executor, node: NodeStatus | None) -> None:
+        """A change: only the node that changed goes out now; every node at the heartbeat."""
+        if node is None:
+            return
+        with self._lock:
+            self._all_nodes = executor.nodes
+            self._set(nodes=[_as_msg(node)], complete=False,
+                      active_path=node.path if node.status == "active" else executor.active_path)
 
     def stop_run(self, _cmd: executive_command_t | None = None) -> None:
         with self._lock:
@@ -138,7 +144,13 @@ class ExecutiveService:
             self.ctx.bus.publish(STATUS_CHANNEL, self.status)
 
     def heartbeat(self) -> None:
-        self._set()
+        with self._lock:
+            nodes = [_as_msg(n) for n in self._all_nodes.values()] if self._all_nodes else list(self.status.nodes)
+            self._set(nodes=nodes, complete=True)
+
+
+def _as_msg(node: NodeStatus) -> node_status_t:
+    return _node(node.path, node.block, node.status, node.outcome, node.duration_s, node.reason)
 
 
 def _node(path: str, block: str, status: str, outcome: str, duration: float, reason: str) -> node_status_t:

@@ -10,13 +10,16 @@ import struct
 import lcmtypes
 
 class executive_status_t(object):
-    """ The executive's state, on every change and at 2 Hz. """
+    """
+    The executive's state: at 2 Hz with every node (complete = true); on every change
+    with only the nodes that changed (complete = false).
+    """
 
-    __slots__ = ["header", "behavior", "run_id", "state", "active_path", "last_outcome", "reason", "n", "nodes"]
+    __slots__ = ["header", "behavior", "run_id", "state", "active_path", "last_outcome", "reason", "complete", "n", "nodes"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "string", "string", "string", "int32_t", "lcmtypes.node_status_t"]
+    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "string", "string", "string", "boolean", "int32_t", "lcmtypes.node_status_t"]
 
-    __dimensions__ = [None, None, None, None, None, None, None, None, ["n"]]
+    __dimensions__ = [None, None, None, None, None, None, None, None, None, ["n"]]
 
     def __init__(self):
         self.header = lcmtypes.header_t()
@@ -37,6 +40,8 @@ class executive_status_t(object):
         """ LCM Type: string """
         self.reason = ""
         """ LCM Type: string """
+        self.complete = False
+        """ LCM Type: boolean """
         self.n = 0
         """ LCM Type: int32_t """
         self.nodes = []
@@ -75,7 +80,7 @@ class executive_status_t(object):
         buf.write(struct.pack('>I', len(__reason_encoded)+1))
         buf.write(__reason_encoded)
         buf.write(b"\0")
-        buf.write(struct.pack(">i", self.n))
+        buf.write(struct.pack(">bi", self.complete, self.n))
         for i0 in range(self.n):
             assert self.nodes[i0]._get_packed_fingerprint() == lcmtypes.node_status_t._get_packed_fingerprint()
             self.nodes[i0]._encode_one(buf)
@@ -106,6 +111,7 @@ class executive_status_t(object):
         self.last_outcome = buf.read(__last_outcome_len)[:-1].decode('utf-8', 'replace')
         __reason_len = struct.unpack('>I', buf.read(4))[0]
         self.reason = buf.read(__reason_len)[:-1].decode('utf-8', 'replace')
+        self.complete = bool(struct.unpack('b', buf.read(1))[0])
         self.n = struct.unpack(">i", buf.read(4))[0]
         self.nodes = []
         for i0 in range(self.n):
@@ -116,7 +122,7 @@ class executive_status_t(object):
     def _get_hash_recursive(parents):
         if executive_status_t in parents: return 0
         newparents = parents + [executive_status_t]
-        tmphash = (0x6cdee3f705eb82c5+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.node_status_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0x1c1235f55f2699f3+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.node_status_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

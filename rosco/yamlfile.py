@@ -26,8 +26,12 @@ class LineList(list):
     item_lines: list[int]
 
 
-class LineLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings and sequences carry line numbers for error messages."""
+# LibYAML's parser when PyYAML has it (its wheels do): ~10x faster on big behaviors.
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class LineLoader(_SAFE_LOADER):
+    """A safe loader whose mappings and sequences carry line numbers for error messages."""
 
 
 def _construct_mapping(loader: LineLoader, node: yaml.MappingNode) -> LineDict:

@@ -71,8 +71,14 @@ def register(cls: type[Block]) -> type[Block]:
     return cls
 
 
+_IMPORTED = False
+
+
 def registry() -> dict[str, type[Block]]:
-    """Every block, by name (imports each module of this package once)."""
-    for info in pkgutil.iter_modules(__path__):
-        importlib.import_module(f"{__name__}.{info.name}")
+    """Every block, by name (imports each module of this package, the first time)."""
+    global _IMPORTED
+    if not _IMPORTED:
+        for info in pkgutil.iter_modules(__path__):
+            importlib.import_module(f"{__name__}.{info.name}")
+        _IMPORTED = True
     return dict(_REGISTRY)

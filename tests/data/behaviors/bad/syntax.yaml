@@ -1,4 +1,4 @@
-# expect: syntax.yaml:7: not valid YAML: expected ',' or '}'
+# expect: syntax.yaml:7: not valid YAML:
 format: 1
 name: bad
 start: wait

@@ -1,0 +1,92 @@
+"""The executive's own cost: a 1,000-node behavior of no-op nodes, against a bare `transitions` machine.
+
+transition_us_p50: per transition of our executive (node task, engine thread, `transitions`
+trigger, status message of the changed node published on LCM); raw_transitions_us_p50: the
+same 1,000-state chain in a bare `transitions` Machine in the same run; load_ms_1000:
+validate + compile the 1,000-node behavior.
+"""
+from __future__ import annotations
+
+import os
+import random
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from transitions import Machine
+
+from executive.behavior import load_behavior
+from executive.engine import Executor
+from executive.services import Services
+from executive.service import _as_msg
+from lcmtypes import executive_status_t
+from rosco.bus import Bus
+from rosco.clock import Clock
+
+NODES = 1000
+
+
+def chain(n: int) -> dict:
+    """n `sleep 0 s` nodes in a row: the cheapest real block."""
+    states = {f"n{i}": {"block": "sleep", "params": {"seconds": 0},
+                        "transitions": {"succeeded": f"n{i + 1}" if i + 1 < n else "succeeded",
+                                        "aborted": "aborted"}} for i in range(n)}
+    return {"format": 1, "name": f"chain_{n}", "start": "n0", "states": states}
+
+
+def _raw_transitions_us(n: int) -> list[float]:
+    class Model:
+        pass
+
+    model = Model()
+    names = [f"n{i}" for i in range(n)] + ["done"]
+    Machine(model=model, states=names, initial="n0", auto_transitions=False,
+            transitions=[{"trigger": f"n{i}:succeeded", "source": f"n{i}", "dest": names[i + 1]} for i in range(n)])
+    samples = []
+    for i in range(n):
+        start = time.perf_counter()
+        model.trigger(f"n{i}:succeeded")
+        samples.append((time.perf_counter() - start) * 1e6)
+    return samples
+
+
+def run(n: int | None = None, quiet: bool = False) -> dict:
+    n = n or NODES
+    url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "chain.yaml"
+        path.write_text(yaml.safe_dump(chain(n)))
+        with Bus("bench-executive", url) as bus:
+            services = Services(bus, Clock(bus, "wall"))
+            started = time.perf_counter()
+            behavior = load_behavior(path)
+            Executor(behavior, services)
+            load_ms = (time.perf_counter() - started) * 1e3
+            done_at: list[float] = []
+            status = executive_status_t()
+
+            def on_status(_executor: Executor, node) -> None:
+                if node is None:
+                    return
+                status.nodes, status.n, status.complete = [_as_msg(node)], 1, False
+                bus.publish("executive/status", status)
+                if node.status == "done":
+                    done_at.append(time.perf_counter())
+
+            executor = Executor(behavior, services, on_status=on_status)
+            run_started = time.perf_counter()
+            outcome = executor.run()
+            total_s = time.perf_counter() - run_started
+            services.close()
+    per_transition = np.diff(done_at) * 1e6
+    raw = _raw_transitions_us(n)
+    return {"benchmark": "executive", "nodes": n, "outcome": outcome,
+            "transition_us_p50": round(float(np.percentile(per_transition, 50)), 1),
+            "transition_us_p99": round(float(np.percentile(per_transition, 99)), 1),
+            "raw_transitions_us_p50": round(float(np.percentile(raw, 50)), 1),
+            "run_s": round(total_s, 3), "load_ms_1000": round(load_ms, 1) if n == NODES else None,
+            "load_ms": round(load_ms, 1),
+            "target_overhead_le_1ms": float(np.percentile(per_transition, 50)) - float(np.percentile(raw, 50)) <= 1000,
+            "target_load_lt_1s": load_ms < 1000}

@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "rosco.logs",
     "executive.cli",
     "executive.library",
+    "executive.graph",
     "services.perception.cli",
     "benchmarks.cli",
     "rosco.demo",

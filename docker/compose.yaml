@@ -28,6 +28,10 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "services.robot_state"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
+  gripper:
+    <<: *rosco-service
+    command: ["python", "-m", "services.gripper"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3
   diagnostics:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]

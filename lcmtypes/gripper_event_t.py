@@ -40,7 +40,7 @@ class gripper_event_t(object):
 
         self.threshold = 0.0
         """
-        contact: N above baseline; bump: m/s^2 high-passed; slip: fraction
+        contact: N above baseline; bump: m/s^2 high-passed; slip: share of grip force lost
         LCM Type: double
         """
 

@@ -48,7 +48,7 @@ class gripper_signals_t(object):
 
         self.holding = False
         """
-        fraction of the grip's pressure pattern changed (0 unless holding)
+        share of the grip force lost in 0.2 s (0 unless holding)
         LCM Type: boolean
         """
 

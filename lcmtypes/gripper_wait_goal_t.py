@@ -41,7 +41,7 @@ class gripper_wait_goal_t(object):
 
         self.timeout_s = 0.0
         """
-        fraction of the grip's pressure pattern; 0 = default
+        share of the grip force lost in 0.2 s; 0 = default
         LCM Type: double
         """
 

@@ -32,6 +32,10 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "services.gripper"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
+  perception:
+    <<: *rosco-service
+    command: ["python", "-m", "services.perception"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3
   diagnostics:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]

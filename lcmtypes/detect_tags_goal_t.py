@@ -9,8 +9,8 @@ import struct
 
 class detect_tags_goal_t(object):
     """
-    perception/detect_tags: look until every id in `ids` was seen or timeout_s
-    (sim time) passed; an empty `ids` means every tag in one look.
+    perception/detect_tags: look until one capture shows every id in `ids`, or
+    timeout_s (sim time) passed; an empty `ids` means every tag in one look.
     """
 
     __slots__ = ["n", "ids", "timeout_s", "use_hires"]

@@ -22,7 +22,7 @@ class detect_tags_result_t(object):
         """ LCM Type: lcmtypes.tag_detections_t """
         self.n_missing = 0
         """
-        the last capture's tags (requested ones seen earlier are kept)
+        every tag of the last capture
         LCM Type: int32_t
         """
 

@@ -199,9 +199,11 @@ class ActionClient:
                 handle.text = status.text or handle.text
                 self._apply_status(handle, GoalStatus(status.status))
             if msg.complete:
+                # Only a goal the server has acknowledged can be forgotten: a heartbeat built
+                # before the goal arrived does not list it yet.
                 forgotten = [h for h in self._handles.values()
-                             if h.server_id == msg.server_id and h.id not in listed
-                             and h.comm_state not in _FINISHED | {C.WAITING_FOR_GOAL_ACK}]
+                             if h.server_id == msg.server_id and h.id not in listed and h.status is not None
+                             and h.comm_state not in _FINISHED]
             else:
                 forgotten = []
         for handle in forgotten:

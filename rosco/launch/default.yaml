@@ -22,6 +22,11 @@ processes:
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3
+  - name: perception
+    module: services.perception
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3
   - name: diagnostics
     module: services.diagnostics
     respawn: true

@@ -1,0 +1,389 @@
+"""Deployments (thesis §2.3): which behavior runs in which task frame, given as an offset from a
+fiducial tag near the mechanism, stored per home.
+
+The store is SQLite at `$ROSCO_HOME/homes/<home>/deployments.sqlite`. Every change is one
+transaction (write-ahead log, synchronous commits): a process killed in the middle of a write
+leaves the old row or the new one, never a mix, and every change is kept in a history whose
+length is the row's revision. On first use the store imports the home's shipped deployments
+(`sim_bridge/homes/<home>/deployments.yaml`), once: a shipped entry the user removed stays
+removed. Offsets are kept in the units people type: metres and degrees (roll, pitch, yaw about
+the tag's fixed x, y, z axes, as ROS's RPY).
+
+At run time the task frame is the tag's pose composed with the offset (`task_frame`); the
+perception process publishes it as `task_<name>`, a child of `tag_<id>`, once the tag was seen.
+"""
+from __future__ import annotations
+
+import datetime as dt
+import difflib
+import math
+import re
+import sqlite3
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+import sim_bridge
+from rosco.errors import UserError
+from rosco.frames import Transform
+from rosco.paths import rosco_home
+from services.perception import tag_frame, task_frame_name
+
+SHIPPED_HOMES = Path(sim_bridge.__file__).resolve().parent / "homes"
+REPO = Path(__file__).resolve().parents[2]
+FILE_FORMAT = 1
+SCHEMA_VERSION = 1
+NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
+TAG_IDS = range(50)             # DICT_4X4_50, the dictionary perception detects
+MAX_OFFSET_M = 3.0              # "near the mechanism": farther is a typo (centimetres for metres?)
+BUSY_TIMEOUT_S = 10.0
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS deployments (
+    name TEXT PRIMARY KEY,
+    behavior TEXT NOT NULL,
+    tag_id INTEGER NOT NULL,
+    x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL,
+    roll REAL NOT NULL, pitch REAL NOT NULL, yaw REAL NOT NULL,
+    note TEXT NOT NULL,
+    revision INTEGER NOT NULL,
+    updated TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS history (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    name TEXT NOT NULL,
+    revision INTEGER NOT NULL,
+    at TEXT NOT NULL,
+    change TEXT NOT NULL,
+    x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL,
+    roll REAL NOT NULL, pitch REAL NOT NULL, yaw REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS history_by_name ON history (name, revision);
+"""
+
+
+class DeploymentError(UserError):
+    """A deployment that cannot be stored or found; the message says what to fix."""
+
+
+@dataclass(frozen=True)
+class Offset:
+    """The task frame in the tag's frame: xyz in metres, roll/pitch/yaw in degrees."""
+
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def transform(self) -> Transform:
+        return Transform(np.array(self.xyz, dtype=float), Rotation.from_euler("xyz", self.rpy_deg, degrees=True))
+
+    @classmethod
+    def of(cls, transform: Transform) -> "Offset":
+        """The offset of a transform, in the stored units (rounded off float noise)."""
+        with warnings.catch_warnings():   # pitch ±90° (a wall tag's task frame) is gimbal lock: still exact
+            warnings.simplefilter("ignore", UserWarning)
+            rpy = transform.rotation.as_euler("xyz", degrees=True)
+        return cls(tuple(_tidy(v) for v in transform.translation), tuple(_tidy(v) for v in rpy))
+
+    def nudged(self, dxyz: tuple[float, float, float], drpy_deg: tuple[float, float, float]) -> "Offset":
+        """Moved and turned in the task frame's own axes: "2 cm further along its x", "5° about its z".
+
+        (Adding to roll/pitch/yaw instead would, at a wall tag's pitch of -90°, turn roll and yaw
+        about one and the same axis.)
+        """
+        delta = Transform(np.array(dxyz, dtype=float), Rotation.from_euler("xyz", drpy_deg, degrees=True))
+        return Offset.of(self.transform() * delta)
+
+
+@dataclass(frozen=True)
+class Deployment:
+    name: str
+    behavior: str                 # a behavior file, as given (relative paths stay portable)
+    tag_id: int
+    offset: Offset
+    note: str = ""
+    revision: int = 0
+    updated: str = ""
+
+    @property
+    def frame(self) -> str:
+        return task_frame_name(self.name)
+
+    @property
+    def tag_frame(self) -> str:
+        return tag_frame(self.tag_id)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "behavior": self.behavior, "tag": self.tag_id,
+                "offset": {"xyz": list(self.offset.xyz), "rpy_deg": list(self.offset.rpy_deg)},
+                "note": self.note, "revision": self.revision, "updated": self.updated,
+                "frame": self.frame, "tag_frame": self.tag_frame}
+
+
+@dataclass(frozen=True)
+class Change:
+    revision: int
+    at: str
+    change: str
+    offset: Offset
+
+
+def _tidy(value: float) -> float:
+    return round(float(value), 9) + 0.0     # + 0.0: no "-0.0" in listings
+
+
+def task_frame(tag: Transform, deployment: Deployment) -> Transform:
+    """The deployment's task frame in the frame `tag` is given in: tag pose ∘ offset."""
+    return tag * deployment.offset.transform()
+
+
+def task_frame_edges(deployments: list[Deployment], known_tags: set[int]) -> list[tuple[str, str, Transform]]:
+    """(parent tag frame, task frame, offset) of every deployment whose tag has been seen."""
+    return [(d.tag_frame, d.frame, d.offset.transform()) for d in deployments if d.tag_id in known_tags]
+
+
+def behavior_path(behavior: str) -> Path | None:
+    """Where a behavior file is: as given, else relative to the ROSCo checkout; None if missing."""
+    path = Path(behavior).expanduser()
+    for candidate in ([path] if path.is_absolute() else [Path.cwd() / path, REPO / path]):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+# -- validation ------------------------------------------------------------------------------
+
+def check_name(name: str, what: str = "deployment name") -> str:
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
+        raise DeploymentError(f"{what} {name!r} is not usable: start with a letter, then letters, digits, "
+                              f"'_' or '-', at most 48 characters (it names the frame task_<name>)")
+    return name
+
+
+def check_behavior(behavior: Any) -> str:
+    if not isinstance(behavior, str) or not behavior.strip():
+        raise DeploymentError("the behavior must be a file name, e.g. behaviors/open_drawer.yaml")
+    if Path(behavior).suffix not in (".yaml", ".yml"):
+        raise DeploymentError(f"behavior file {behavior!r} is not a .yaml file (behaviors are saved as YAML)")
+    return behavior
+
+
+def check_tag(tag_id: Any) -> int:
+    if isinstance(tag_id, bool) or not isinstance(tag_id, (int, np.integer)) or int(tag_id) not in TAG_IDS:
+        raise DeploymentError(f"tag id {tag_id!r} is not a DICT_4X4_50 ArUco id: use a whole number "
+                              f"from {TAG_IDS.start} to {TAG_IDS.stop - 1}")
+    return int(tag_id)
+
+
+def check_offset(offset: Offset) -> Offset:
+    values = (*offset.xyz, *offset.rpy_deg)
+    if len(offset.xyz) != 3 or len(offset.rpy_deg) != 3 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+        raise DeploymentError(f"the offset must be six finite numbers: X Y Z (m) ROLL PITCH YAW (deg), "
+                              f"got {list(values)}")
+    far = [f"{axis}={v:g}" for axis, v in zip("xyz", offset.xyz) if abs(v) > MAX_OFFSET_M]
+    if far:
+        raise DeploymentError(f"offset {', '.join(far)} m is more than {MAX_OFFSET_M:g} m from the tag: "
+                              f"offsets are in metres (2 cm is 0.02), and the tag should be near the mechanism")
+    return Offset(tuple(float(v) for v in offset.xyz), tuple(float(v) for v in offset.rpy_deg))
+
+
+def check_home(home: str) -> str:
+    return check_name(home, "home name")
+
+
+# -- the store -------------------------------------------------------------------------------
+
+class DeploymentStore:
+    """The deployments of one home, in SQLite; each method is one transaction."""
+
+    def __init__(self, home: str = "default", root: Path | None = None) -> None:
+        self.home = check_home(home)
+        self.path = (root or rosco_home() / "homes") / home / "deployments.sqlite"
+        self.shipped = SHIPPED_HOMES / home / "deployments.yaml"
+
+    # -- reading -------------------------------------------------------------------------
+    def list(self) -> list[Deployment]:
+        with self._transaction(write=False) as db:
+            return [_row_to_deployment(r) for r in db.execute("SELECT * FROM deployments ORDER BY name")]
+
+    def get(self, name: str) -> Deployment:
+        with self._transaction(write=False) as db:
+            return self._get(db, name)
+
+    def history(self, name: str, limit: int = 10) -> list[Change]:
+        with self._transaction(write=False) as db:
+            self._get(db, name)
+            rows = db.execute("SELECT * FROM history WHERE name = ? ORDER BY revision DESC LIMIT ?",
+                              (name, limit)).fetchall()
+        return [Change(r["revision"], r["at"], r["change"],
+                       Offset((r["x"], r["y"], r["z"]), (r["roll"], r["pitch"], r["yaw"]))) for r in rows]
+
+    # -- writing -------------------------------------------------------------------------
+    def add(self, deployment: Deployment) -> Deployment:
+        deployment = _checked(deployment)
+        with self._transaction() as db:
+            if _exists(db, deployment.name):
+                raise DeploymentError(f"deployment '{deployment.name}' already exists in home '{self.home}': "
+                                      f"nudge it with `rosco deploy adjust {deployment.name} --dx ...`, "
+                                      f"or `rosco deploy remove {deployment.name}` first")
+            return _write(db, deployment, 1, "add")
+
+    def adjust(self, name: str, dxyz: tuple[float, float, float],
+               drpy_deg: tuple[float, float, float]) -> tuple[Deployment, Deployment]:
+        """Nudges the task frame in its own axes (after a miss); (before, after)."""
+        with self._transaction() as db:
+            before = self._get(db, name)
+            after = replace(before, offset=check_offset(before.offset.nudged(dxyz, drpy_deg)))
+            return before, _write(db, after, before.revision + 1, "adjust")
+
+    def remove(self, name: str) -> Deployment:
+        with self._transaction() as db:
+            gone = self._get(db, name)
+            db.execute("DELETE FROM deployments WHERE name = ?", (name,))
+            db.execute("DELETE FROM history WHERE name = ?", (name,))
+            return gone
+
+    def import_file(self, path: Path, replace_existing: bool = False) -> dict[str, list[str]]:
+        """Adds the file's deployments (all or none); existing names are skipped unless replaced."""
+        entries = load_deployments_file(path)
+        with self._transaction() as db:
+            return _import(db, entries, replace_existing)
+
+    # -- internals -----------------------------------------------------------------------
+    def _get(self, db: sqlite3.Connection, name: str) -> Deployment:
+        row = db.execute("SELECT * FROM deployments WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            known = [r[0] for r in db.execute("SELECT name FROM deployments ORDER BY name")]
+            close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
+            hint = (f"; did you mean {', '.join(repr(c) for c in close)}?" if close else
+                    f"; known: {', '.join(known)}" if known else "; it has none yet (`rosco deploy add`)")
+            raise DeploymentError(f"no deployment named '{name}' in home '{self.home}'{hint}")
+        return _row_to_deployment(row)
+
+    @contextmanager
+    def _transaction(self, write: bool = True) -> Iterator[sqlite3.Connection]:
+        """One transaction on a fresh connection: committed on success, rolled back on any error."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None)
+        try:
+            db.row_factory = sqlite3.Row
+            db.execute("PRAGMA journal_mode=WAL")
+            db.execute("PRAGMA synchronous=FULL")
+            db.execute("BEGIN IMMEDIATE" if write or not self._ready(db) else "BEGIN")
+            try:
+                self._create(db)
+                yield db
+            except BaseException:
+                db.execute("ROLLBACK")
+                raise
+            db.execute("COMMIT")
+        except sqlite3.OperationalError as err:
+            if "locked" not in str(err):
+                raise DeploymentError(f"the deployments database {self.path} cannot be used ({err})") from err
+            raise DeploymentError(f"the deployments database {self.path} stayed busy for {BUSY_TIMEOUT_S:g} s "
+                                  f"(another rosco command or process is writing): try again") from err
+        except sqlite3.DatabaseError as err:
+            raise DeploymentError(f"the deployments database {self.path} cannot be used ({err}); "
+                                  f"move it away to start afresh") from err
+        finally:
+            db.close()
+
+    @staticmethod
+    def _ready(db: sqlite3.Connection) -> bool:
+        return db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'meta'").fetchone() is not None
+
+    def _create(self, db: sqlite3.Connection) -> None:
+        """The schema, and the shipped deployments on first use (in the caller's transaction)."""
+        if self._ready(db):
+            return
+        for statement in filter(str.strip, _SCHEMA.split(";")):
+            db.execute(statement)
+        db.execute("INSERT INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),))
+        db.execute("INSERT INTO meta VALUES ('home', ?)", (self.home,))
+        if self.shipped.is_file():
+            _import(db, load_deployments_file(self.shipped), replace_existing=False)
+            db.execute("INSERT INTO meta VALUES ('imported', ?)", (str(self.shipped),))
+
+
+def _checked(deployment: Deployment) -> Deployment:
+    return replace(deployment, name=check_name(deployment.name), behavior=check_behavior(deployment.behavior),
+                   tag_id=check_tag(deployment.tag_id), offset=check_offset(deployment.offset),
+                   note=str(deployment.note or ""))
+
+
+def _exists(db: sqlite3.Connection, name: str) -> bool:
+    return db.execute("SELECT 1 FROM deployments WHERE name = ?", (name,)).fetchone() is not None
+
+
+def _write(db: sqlite3.Connection, deployment: Deployment, revision: int, change: str) -> Deployment:
+    now = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+    stored = replace(deployment, revision=revision, updated=now)
+    (x, y, z), (roll, pitch, yaw) = stored.offset.xyz, stored.offset.rpy_deg
+    db.execute("INSERT OR REPLACE INTO deployments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+               (stored.name, stored.behavior, stored.tag_id, x, y, z, roll, pitch, yaw, stored.note,
+                revision, now))
+    db.execute("INSERT INTO history (name, revision, at, change, x, y, z, roll, pitch, yaw) "
+               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", (stored.name, revision, now, change, x, y, z, roll, pitch, yaw))
+    return stored
+
+
+def _import(db: sqlite3.Connection, entries: list[Deployment], replace_existing: bool) -> dict[str, list[str]]:
+    done: dict[str, list[str]] = {"added": [], "replaced": [], "skipped": []}
+    for entry in entries:
+        row = db.execute("SELECT revision FROM deployments WHERE name = ?", (entry.name,)).fetchone()
+        if row is None:
+            _write(db, entry, 1, "import")
+            done["added"].append(entry.name)
+        elif replace_existing:
+            _write(db, entry, row[0] + 1, "import")
+            done["replaced"].append(entry.name)
+        else:
+            done["skipped"].append(entry.name)
+    return done
+
+
+def _row_to_deployment(row: sqlite3.Row) -> Deployment:
+    return Deployment(row["name"], row["behavior"], row["tag_id"],
+                      Offset((row["x"], row["y"], row["z"]), (row["roll"], row["pitch"], row["yaw"])),
+                      row["note"], row["revision"], row["updated"])
+
+
+# -- files -----------------------------------------------------------------------------------
+
+def load_deployments_file(path: Path) -> list[Deployment]:
+    """The deployments of a YAML file (format 1), every field checked; errors name file and field."""
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+    except OSError as err:
+        raise DeploymentError(f"cannot read deployments file {path}: {err.strerror}") from err
+    except yaml.YAMLError as err:
+        raise DeploymentError(f"{path}: not valid YAML ({err})") from err
+    if not isinstance(spec, dict) or spec.get("format") != FILE_FORMAT or not isinstance(spec.get("deployments"), list):
+        raise DeploymentError(f"{path}: expected 'format: {FILE_FORMAT}' and a list 'deployments:'")
+    entries, seen = [], set()
+    for i, item in enumerate(spec["deployments"]):
+        where = f"{path}: deployments[{i}]"
+        if not isinstance(item, dict):
+            raise DeploymentError(f"{where}: each deployment is a mapping with name, behavior, tag, offset")
+        where += f" ({item.get('name')!r})"
+        offset = item.get("offset") or {}
+        try:
+            xyz, rpy = offset.get("xyz", [0, 0, 0]), offset.get("rpy_deg", [0, 0, 0])
+            if not (isinstance(xyz, list) and isinstance(rpy, list)):
+                raise DeploymentError("field 'offset' needs 'xyz: [x, y, z]' (m) and 'rpy_deg: [r, p, y]'")
+            entry = _checked(Deployment(item.get("name"), item.get("behavior"), item.get("tag"),
+                                        Offset(tuple(xyz), tuple(rpy)), item.get("note", "")))
+        except (DeploymentError, AttributeError) as err:
+            raise DeploymentError(f"{where}: {err}") from err
+        if entry.name in seen:
+            raise DeploymentError(f"{where}: the name is used twice in the file")
+        seen.add(entry.name)
+        entries.append(entry)
+    return entries

@@ -17,6 +17,11 @@ processes:
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3
+  - name: arm
+    module: services.arm
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3
   - name: gripper
     module: services.gripper
     respawn: true

@@ -1,0 +1,99 @@
+"""arm/look_at: point the head camera's optical axis (+z of its optical frame) at a point.
+
+The camera sits off the pan and tilt axes, so the angles are solved numerically on the
+Pinocchio model (bounded least squares over pan and tilt; residual: the target's direction
+in the optical frame off its z axis), then reached by a short head trajectory. The target
+is frozen in base_footprint at the goal's start.
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from lcmtypes import head_result_t, look_at_goal_t
+from scipy.optimize import least_squares
+
+from services.arm.joint_motion import stage_feedback, follow, head_result
+from services.arm.motion import GoalFailed
+from services.arm.trajectory import GoalError, spline_path, velocity_problem
+from sim_bridge.robot import HEAD_CAMERA_FRAME, HEAD_JOINTS
+
+if TYPE_CHECKING:
+    from rosco.actions import ServerGoalHandle
+    from services.arm.kinematics import Kinematics
+    from services.arm.service import ArmService
+
+HEAD_SPEED = 1.0          # rad/s of the default duration
+MIN_DURATION_S = 0.5
+MIN_RANGE_M = 0.1         # closer than this to the camera, there is no direction to look in
+POINTING_TOLERANCE = math.radians(2.0)
+
+
+def solve(kin: "Kinematics", positions: dict[str, float], target: np.ndarray) -> tuple[np.ndarray, float]:
+    """(pan, tilt) pointing the optical axis at `target` (base_footprint), and the angle left over."""
+    data = kin.new_data()
+    limits = [kin.limits[n] for n in HEAD_JOINTS]
+
+    def direction(angles: np.ndarray) -> np.ndarray:
+        q = kin.configuration({**positions, **dict(zip(HEAD_JOINTS, angles))})
+        camera = kin.frame_pose(data, q, HEAD_CAMERA_FRAME)
+        d = camera.rotation.T @ (target - camera.translation)
+        return d / np.linalg.norm(d)
+
+    def residual(angles: np.ndarray) -> np.ndarray:
+        d = direction(angles)
+        return np.array([d[0], d[1], 1.0 - d[2]])
+
+    start = np.clip([positions[n] for n in HEAD_JOINTS], [l.lower for l in limits], [l.upper for l in limits])
+    fit = least_squares(residual, start, bounds=([l.lower for l in limits], [l.upper for l in limits]))
+    return fit.x, pointing_error(direction(fit.x))
+
+
+def pointing_error(direction_in_camera: np.ndarray) -> float:
+    return float(math.acos(np.clip(direction_in_camera[2], -1.0, 1.0)))
+
+
+def _target(service: "ArmService", goal: look_at_goal_t) -> np.ndarray:
+    point = np.array(goal.point, dtype=float)
+    if not np.all(np.isfinite(point)):
+        raise GoalError(f"point {tuple(goal.point)} has a non-finite number")
+    return service.base_from(goal.frame).apply(point)
+
+
+def validate(service: "ArmService", goal: look_at_goal_t) -> str | None:
+    if not math.isfinite(goal.duration) or goal.duration < 0:
+        return f"duration must be >= 0 s (0: from a {HEAD_SPEED:g} rad/s head speed), got {goal.duration:g}"
+    _target(service, goal)
+    return None
+
+
+def measured_pointing_error(service: "ArmService", target: np.ndarray) -> float:
+    kin = service.kin
+    camera = kin.frame_pose(kin.new_data(), kin.configuration(dict(service.joints.position)), HEAD_CAMERA_FRAME)
+    d = camera.rotation.T @ (target - camera.translation)
+    return pointing_error(d / np.linalg.norm(d))
+
+
+def execute(service: "ArmService", handle: "ServerGoalHandle") -> head_result_t:
+    goal: look_at_goal_t = handle.goal
+    target = _target(service, goal)
+    positions = dict(service.joints.position)
+    kin = service.kin
+    camera = kin.frame_pose(kin.new_data(), kin.configuration(positions), HEAD_CAMERA_FRAME)
+    if np.linalg.norm(target - camera.translation) < MIN_RANGE_M:
+        raise GoalFailed(f"the point is {np.linalg.norm(target - camera.translation) * 100:.0f} cm from the "
+                         f"camera: too close to look at")
+    angles, left_over = solve(service.kin, positions, target)
+    if left_over > POINTING_TOLERANCE:
+        raise GoalFailed(f"the head cannot point at it: {math.degrees(left_over):.1f} deg off at the "
+                         f"pan/tilt limits")
+    start = service.positions(HEAD_JOINTS)
+    duration = goal.duration or max(MIN_DURATION_S, float(np.max(np.abs(angles - start))) / HEAD_SPEED)
+    path = spline_path(HEAD_JOINTS, start, [duration], angles[None, :])
+    problem = velocity_problem(path, service.kin.limits)
+    if problem:
+        raise GoalFailed(f"duration {duration:g} s is too short: {problem}")
+    with service.motion(handle, HEAD_JOINTS, "arm/look_at") as motion:
+        error, reached = follow(motion, path, on_feedback=stage_feedback(handle, motion, path, "head"))
+    return head_result(service, error, reached, measured_pointing_error(service, target))

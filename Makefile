@@ -19,10 +19,10 @@ demo: $(STAMP)
 	$(BIN)/rosco demo
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 --dist loadfile -q
 
 test-long: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q -m long
+	$(BIN)/python -m pytest -n 2 --dist loadfile -q -m long
 
 bench: $(STAMP)
 	$(BIN)/rosco bench action-latency --json

@@ -28,6 +28,10 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "services.robot_state"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
+  base:
+    <<: *rosco-service
+    command: ["python", "-m", "services.base"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3
   arm:
     <<: *rosco-service
     command: ["python", "-m", "services.arm"]

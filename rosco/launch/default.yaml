@@ -17,6 +17,11 @@ processes:
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3
+  - name: base
+    module: services.base
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3
   - name: arm
     module: services.arm
     respawn: true

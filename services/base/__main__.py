@@ -1,0 +1,36 @@
+"""`python -m services.base`: the base navigation process."""
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from rosco.process import ProcessContext
+from services.base.occupancy import OccupancyMap, default_map_file
+from services.base.service import BaseService
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Base navigation: localization, navigate, navigate_refined")
+    parser.add_argument("--home", default="default", help="home whose map to use (sim_bridge/homes/<home>/map.yaml)")
+    parser.add_argument("--map", type=Path, default=None, help="a map YAML instead of the home's")
+    parser.add_argument("--initial-pose", type=float, nargs=3, metavar=("X", "Y", "YAW_DEG"), default=None,
+                        help="where odometry started on the map (default: the map's start pose)")
+    args = parser.parse_args(argv)
+    ctx = ProcessContext("base")
+    grid = OccupancyMap.load(args.map or default_map_file(args.home))
+    if args.initial_pose is not None:
+        x, y, yaw_deg = args.initial_pose
+        start = np.array([x, y, math.radians(yaw_deg)])
+    else:
+        start = np.array(grid.start_pose)
+    try:
+        BaseService(ctx, grid, start).run()
+    finally:
+        ctx.close()
+
+
+if __name__ == "__main__":
+    main()

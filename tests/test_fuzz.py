@@ -98,8 +98,13 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
         bad_payload.size = len(bad_payload.goal)
         bus.publish(target.action.channel("goal"), bad_payload)
 
-        handle = client.call(target.goal(), timeout=30)
-        assert handle.status is GoalStatus.SUCCEEDED and target.check(handle.result)
+        client.close()
+    # Still serving? Asked on a fresh connection, so the garbage queued on ours cannot crowd out the answer.
+    with Bus("after-fuzz") as bus:
+        client = ActionClient(bus, Clock(bus), target.action, lost_timeout=5.0)
+        handle = client.call(target.goal(), timeout=30, server_timeout=30)
+        assert handle.status is GoalStatus.SUCCEEDED, handle
+        assert target.check(handle.result)
         if target.process == "sim_bridge":
             states: list[joint_state_t] = []
             bus.subscribe("joint_states", joint_state_t, states.append)

@@ -115,6 +115,8 @@ class Executor:
                 task = self._tasks.pop(path, None)
             if task is not None:
                 task.cancelled.set()   # a container's end stops its child (and a child's end, the watcher)
+            if self.nodes[path].status == "active":
+                self._finish_node(path, "preempted")  # left before it ended: stopped by its container
         return leave
 
     def _reached_outcome(self, prefix: str, outcome: str) -> Callable[..., None]:

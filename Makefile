@@ -18,11 +18,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/rosco demo
 
+# Serial on purpose: two simulator test files at once overload 2 cores (flaky timing).
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadfile -q
+	$(BIN)/python -m pytest -q -p no:xdist
 
 test-long: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadfile -q -m long
+	$(BIN)/python -m pytest -q -p no:xdist -m long
 
 bench: $(STAMP)
 	$(BIN)/rosco bench action-latency --json

@@ -11,7 +11,6 @@ import argparse
 import difflib
 import os
 import re
-
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -168,6 +167,3 @@ def _run(args: argparse.Namespace) -> int:
         raise UserError(f"library entry '{args.name}' is no longer valid:\n{err}") from None
     return run_behavior(argparse.Namespace(file=path, node=None, step=False, launch=None, deployment=None,
                                            home="default"))
-
-
-

@@ -72,6 +72,18 @@ def test_key_frames_are_checked_by_index_and_joint():
     assert np.allclose([path.position(t)[0] for t in np.linspace(1.0, 1.2, 5)], -0.5)
 
 
+@pytest.mark.parametrize("resting_tilt", [0.0, -1e-9, 1e-9])
+def test_look_at_solves_from_a_head_resting_next_to_zero(resting_tilt):
+    """Regression: a head at -1e-9 rad (as joint states report it) gave a zero first trust
+    radius, so look_at aborted '24.7 deg off at the limits' in front of the living-room switch."""
+    from services.arm.kinematics import Kinematics
+    from services.arm.look_at import POINTING_TOLERANCE, solve
+    positions = {name: 0.0 for name in LIMITS} | {"head_tilt_joint": resting_tilt}
+    angles, left_over = solve(Kinematics(), positions, np.array([0.62, -0.18, 1.15]))
+    assert left_over < POINTING_TOLERANCE
+    assert angles[1] > 0.3          # tilted down at a point below the camera
+
+
 def test_a_second_goal_on_the_same_joints_takes_them_over():
     arbiter = JointArbiter()
     first = arbiter.claim("arm/joint_trajectory", {"l_elbow_flex_joint", "l_shoulder_pan_joint"})

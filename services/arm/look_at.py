@@ -45,9 +45,13 @@ def solve(kin: "Kinematics", positions: dict[str, float], target: np.ndarray) ->
         d = direction(angles)
         return np.array([d[0], d[1], 1.0 - d[2]])
 
-    start = np.clip([positions[n] for n in HEAD_JOINTS], [l.lower for l in limits], [l.upper for l in limits])
-    fit = least_squares(residual, start, bounds=([l.lower for l in limits], [l.upper for l in limits]))
-    return fit.x, pointing_error(direction(fit.x))
+    lower, upper = np.array([l.lower for l in limits]), np.array([l.upper for l in limits])
+    start = np.clip([positions[n] for n in HEAD_JOINTS], lower, upper)
+    # Solved over the angles' distance from their lower limits: least_squares' first trust
+    # radius is the norm of the start, so a head resting at 1e-9 rad never moved (regression test).
+    fit = least_squares(lambda offset: residual(lower + offset), start - lower, bounds=(0.0, upper - lower))
+    angles = lower + fit.x
+    return angles, pointing_error(direction(angles))
 
 
 def pointing_error(direction_in_camera: np.ndarray) -> float:

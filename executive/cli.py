@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import queue
 import sys
-import threading
 import time
 import uuid
 from contextlib import ExitStack
@@ -73,22 +73,34 @@ def send_trigger(args: argparse.Namespace) -> int:
 
 
 class StatusFollower:
-    """The newest executive status, with a wait for the next change."""
+    """Every executive status in arrival order, and the newest one.
+
+    Node changes go out one message per change, so a reader that only looked at the newest
+    message would miss nodes that start and end between two looks (and print them out of order).
+    """
 
     def __init__(self, bus: Bus) -> None:
         self.latest: executive_status_t | None = None
-        self._cond = threading.Condition()
+        self._queue: queue.Queue[executive_status_t] = queue.Queue()
         bus.subscribe(STATUS_CHANNEL, executive_status_t, self._on_status)
 
     def _on_status(self, msg: executive_status_t) -> None:
-        with self._cond:
-            self.latest = msg
-            self._cond.notify_all()
+        self.latest = msg
+        self._queue.put(msg)
+
+    def next(self, timeout: float) -> executive_status_t | None:
+        """The next status not yet returned, or None when none arrives within `timeout` s."""
+        try:
+            return self._queue.get(timeout=timeout)
+        except queue.Empty:
+            return None
 
     def wait(self, timeout: float) -> executive_status_t | None:
-        with self._cond:
-            self._cond.wait(timeout)
-            return self.latest
+        """The newest status after at most `timeout` s (skipping the ones in between)."""
+        status = self.next(timeout)
+        while status is not None and not self._queue.empty():
+            status = self._queue.get_nowait()
+        return status or self.latest
 
 
 def run_behavior(args: argparse.Namespace) -> int:
@@ -140,7 +152,7 @@ def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:
     stop_sent = False
     try:
         while True:
-            status = follower.wait(0.5)
+            status = follower.next(0.5)
             if status is None or status.run_id != run_id:
                 continue
             for node in status.nodes:
@@ -177,7 +189,7 @@ def show_status(args: argparse.Namespace) -> int:
                   f"last={status.last_outcome or '-'}{'  reason=' + status.reason if status.reason else ''}", flush=True)
             if not args.follow:
                 return 0
-            status = follower.wait(5.0)
+            status = follower.next(5.0) or status
 
 
 def validate_files(args: argparse.Namespace) -> int:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from rosco.errors import UserError
@@ -26,10 +27,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--home", default="default", help="home name (sim_bridge/homes/NAME) or home.yaml path")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--rtf", type=parse_rtf, default=1.0, help="real-time factor, or 'max' (default 1)")
-    parser.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    parser.add_argument("--gui", action="store_true", default=os.environ.get("ROSCO_GUI") == "1",
+                        help="open PyBullet's window (default: on when ROSCO_GUI=1)")
     parser.add_argument("--stream-hz", type=float, default=0.0,
                         help="stream the head RGB-D camera at this sim rate (default 0: snapshots only)")
     parser.add_argument("--start-room", help="start at a random collision-free pose in this room")
+    parser.add_argument("--start-pose", metavar="NAME|X,Y,YAW", default=os.environ.get("ROSCO_START_POSE") or None,
+                        help="start at a pose the home names (robot_start.poses), or at x,y (m) and yaw (deg) "
+                             "(default: $ROSCO_START_POSE, else the home's default)")
     parser.add_argument("--lighting-variation", type=float, default=1.0,
                         help="how much this run's light differs from the nominal one, drawn from --seed "
                              "(0: none; default 1)")
@@ -37,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     ctx = ProcessContext("sim_bridge")
     try:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
-                           stream_hz=args.stream_hz, start_room=args.start_room,
+                           stream_hz=args.stream_hz, start_room=args.start_room, start_pose=args.start_pose,
                            lighting_variation=args.lighting_variation)
     except UserError as err:
         print(f"sim_bridge: error: {err}", file=sys.stderr)

@@ -78,11 +78,15 @@ class Schedule:
         return True
 
 
+def _pose2d(spec: dict) -> Pose2D:
+    return Pose2D(float(spec["xyz"][0]), float(spec["xyz"][1]), math.radians(float(spec.get("rpy_deg", [0, 0, 0])[2])))
+
+
 class SimBridge:
     """The PR2 in its home, stepped at PHYSICS_HZ, talking over `bus`."""
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
-                 stream_hz: float = 0.0, start_room: str | None = None,
+                 stream_hz: float = 0.0, start_room: str | None = None, start_pose: str | None = None,
                  lighting_variation: float = 1.0) -> None:
         self.bus = bus
         self.dt = 1.0 / PHYSICS_HZ
@@ -93,7 +97,7 @@ class SimBridge:
         self.home = Home(self.client, home, seed)
         # Each run's light differs a little (direction, brightness, colour), drawn from its seed.
         self.lighting = camera.LightingVariation.draw(seed, lighting_variation)
-        start = self._default_start()
+        start = self.start_pose = self._start(start_pose)
         self.pr2 = robot.load_pr2(self.client, (start.x, start.y, 0.0), start.yaw)
         self._configure_robot()
         self.base = HolonomicBase(self.client, self.pr2.body_id, start, self.rng)
@@ -142,10 +146,20 @@ class SimBridge:
         self._state_joints = [n for n in self.pr2.movable_joints]
         self._state_indices = [self.pr2.joint_index[n] for n in self._state_joints]
 
-    def _default_start(self) -> Pose2D:
-        spec = self.home.spec.get("robot_start", {}).get("default", {"xyz": [0, 0, 0]})
-        return Pose2D(float(spec["xyz"][0]), float(spec["xyz"][1]),
-                      math.radians(float(spec.get("rpy_deg", [0, 0, 0])[2])))
+    def _start(self, start_pose: str | None) -> Pose2D:
+        """The home's default start, one of its named poses, or "x,y,yaw_deg"."""
+        starts = self.home.spec.get("robot_start", {})
+        if start_pose is None:
+            return _pose2d(starts.get("default", {"xyz": [0, 0, 0]}))
+        named = starts.get("poses", {})
+        if start_pose in named:
+            return _pose2d(named[start_pose])
+        try:
+            x, y, yaw_deg = (float(v) for v in start_pose.split(","))
+        except ValueError:
+            raise UserError(f"--start-pose {start_pose!r}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of "
+                            f"home '{self.home.name}': {', '.join(sorted(named)) or 'it names none'}") from None
+        return Pose2D(x, y, math.radians(yaw_deg))
 
     def random_start(self, room: str, seed: int) -> Pose2D:
         """A collision-free pose in the room's start region, facing anywhere (experiments only)."""
@@ -243,7 +257,7 @@ class SimBridge:
             if goal.random:
                 pose = self.random_start(goal.room, goal.seed)
             else:
-                pose = self._default_start()
+                pose = self.start_pose
                 self.base.teleport(pose)
             result = reset_robot_result_t()
             result.pose.position = [pose.x, pose.y, 0.0]

@@ -18,7 +18,8 @@ from rosco.channels import JOINT_STATES_HZ, RESET_ROBOT, SNAPSHOT
 from rosco.clock import Clock
 from sim_bridge import robot
 from sim_bridge.bridge import SimBridge
-from sim_bridge.base import WATCHDOG_S
+from rosco.errors import UserError
+from sim_bridge.base import WATCHDOG_S, Pose2D
 from sim_bridge.laser import RANGE_MIN_M
 from tests.support import wait_for
 
@@ -189,7 +190,14 @@ def test_random_start_poses_are_collision_free_and_inside_the_room(bridge):
     for pose in poses:
         assert region[0] <= pose.x <= region[2] and region[1] <= pose.y <= region[3]
     assert len({round(pose.x, 3) for pose in poses}) == 3
-    bridge.base.teleport(bridge._default_start())
+    bridge.base.teleport(bridge.start_pose)
+
+
+def test_start_poses_by_name_or_numbers_and_a_clear_error_otherwise(bridge):
+    assert bridge._start("bedroom_drawers") == Pose2D(2.5, 6.2, math.radians(90))
+    assert bridge._start("1.5,2,-90") == Pose2D(1.5, 2.0, math.radians(-90))
+    with pytest.raises(UserError, match=r"--start-pose 'kitchn': give x,y,yaw_deg .* bedroom_drawers"):
+        bridge._start("kitchn")
 
 
 @pytest.fixture

@@ -43,6 +43,16 @@ include:
 # Where the robot may start (random start poses are drawn inside these, facing anywhere).
 robot_start:
   default: {xyz: [2.5, 2.0, 0.0], rpy_deg: [0, 0, 0]}
+  # Named places to start at (`--start-pose NAME`): about a metre and a half in front of a
+  # deployment's mechanism, facing it, with its tag in the head camera's view (the way a user
+  # parks the robot before running a behavior there). Named like the deployments.
+  poses:
+    living_light: {xyz: [2.5, 2.0, 0.0], rpy_deg: [0, 0, 0]}
+    living_rocker: {xyz: [3.4, 2.9, 0.0], rpy_deg: [0, 0, 0]}
+    bedroom_drawers: {xyz: [2.5, 6.2, 0.0], rpy_deg: [0, 0, 90]}
+    bedroom_light: {xyz: [3.4, 5.6, 0.0], rpy_deg: [0, 0, -90]}
+    kitchen_light: {xyz: [6.6, 2.9, 0.0], rpy_deg: [0, 0, 180]}
+    person: {xyz: [2.6, 1.8, 0.0], rpy_deg: [0, 0, 180]}
   regions:
     living_room: [1.5, 0.8, 4.2, 3.2]
     kitchen: [5.8, 0.8, 8.2, 3.2]

@@ -15,8 +15,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]' --config-settings editable_mode=compat
 	touch $(STAMP)
 
+# make demo GUI=1: the same, in PyBullet's window.
 demo: $(STAMP)
-	$(BIN)/rosco demo
+	$(BIN)/rosco demo $(if $(GUI),--gui)
 
 # Serial on purpose: two simulator test files at once overload 2 cores (flaky timing).
 test: $(STAMP)

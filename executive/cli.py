@@ -126,24 +126,31 @@ def run_behavior(args: argparse.Namespace) -> int:
             stack.enter_context(launched(args.launch))
         bus = stack.enter_context(Bus("rosco-run"))
         follower = StatusFollower(bus)
-        deadline = time.monotonic() + EXECUTIVE_WAIT_S
-        while follower.latest is None:
-            if time.monotonic() > deadline:
-                raise UserError(f"no executive answered on {bus.url} within {EXECUTIVE_WAIT_S:g} s: "
-                                "start one (`rosco launch default`) or use --launch default")
-            follower.wait(0.2)
-        if follower.latest.state != "idle":
-            raise UserError(f"the executive is busy with '{follower.latest.behavior}' ({follower.latest.state}): "
-                            "`rosco stop` it first")
-        run_id = uuid.uuid4().hex[:8]
-        cmd = executive_command_t()
-        cmd.command, cmd.file, cmd.node = ("run_node" if args.node else "run"), str(args.file.resolve()), args.node or ""
-        cmd.step_mode, cmd.run_id = args.step, run_id
-        cmd.deployment, cmd.home = args.deployment or "", args.home
-        bus.publish(COMMAND_CHANNEL, cmd)
+        run_id = start_run(bus, follower, args.file, node=args.node, step=args.step,
+                           deployment=args.deployment, home=args.home)
         if args.step:
             print("step mode: `rosco step` starts the next node, `rosco continue` runs the rest", flush=True)
         return follow_run(bus, follower, run_id)
+
+
+def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None = None, step: bool = False,
+              deployment: str | None = None, home: str = "default") -> str:
+    """Waits for an idle executive and asks it to run `file`; returns the run's id."""
+    deadline = time.monotonic() + EXECUTIVE_WAIT_S
+    while follower.latest is None:
+        if time.monotonic() > deadline:
+            raise UserError(f"no executive answered on {bus.url} within {EXECUTIVE_WAIT_S:g} s: "
+                            "start one (`rosco launch default`) or use --launch default")
+        follower.wait(0.2)
+    if follower.latest.state != "idle":
+        raise UserError(f"the executive is busy with '{follower.latest.behavior}' ({follower.latest.state}): "
+                        "`rosco stop` it first")
+    cmd = executive_command_t()
+    cmd.command, cmd.file, cmd.node = ("run_node" if node else "run"), str(file.resolve()), node or ""
+    cmd.step_mode, cmd.run_id = step, uuid.uuid4().hex[:8]
+    cmd.deployment, cmd.home = deployment or "", home
+    bus.publish(COMMAND_CHANNEL, cmd)
+    return cmd.run_id
 
 
 def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:

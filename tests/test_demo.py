@@ -1,4 +1,4 @@
-"""`rosco demo` and `rosco bench action-latency`, run the way a user runs them."""
+"""`rosco demo` (the light switch on its deployment) and `rosco bench`, run the way a user runs them."""
 from __future__ import annotations
 
 import json
@@ -12,14 +12,17 @@ def rosco(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
-def test_demo_launches_pings_and_shuts_down_cleanly():
-    done = rosco("demo")
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert re.search(r"diagnostics\s+\d+\s+running", done.stdout)
-    assert len(re.findall(r"ping: 'hello' from diagnostics \(pid \d+\)", done.stdout)) == 5
-    assert re.search(r"sim_bridge\s+\d+\s+running", done.stdout)
-    assert re.search(r"joint_states at (99|100|101) Hz", done.stdout)
+def test_demo_flips_the_living_room_light_and_shuts_down_cleanly():
+    done = rosco("demo", timeout=400)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+    assert re.search(r"executive\s+\d+\s+running", done.stdout)
+    assert "before: switch 'living_light' on, living_room light on" in done.stdout
+    for node in ("situate/drive_there", "situate/look", "raise_torso", "swipe", "tuck_arms"):
+        assert f"  > {node} (" in done.stdout and f"  < {node} -> succeeded" in done.stdout
+    assert "light_switch: succeeded" in done.stdout
+    assert "after: switch 'living_light' off, living_room light off" in done.stdout
     assert "clean shutdown: launcher exited 0" in done.stdout
+    assert done.stdout.rstrip().endswith("demo: the living_room light went on -> off")
 
 
 def test_action_latency_benchmark_prints_one_json_object():

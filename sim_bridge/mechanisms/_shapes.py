@@ -252,4 +252,7 @@ class BistableSwitch(Mechanism):
 
     def state(self) -> dict[str, Any]:
         angle = self.angle()
-        return {"on": angle > 0, "angle_rad": angle}
+        state: dict[str, Any] = {"on": angle > 0, "angle_rad": angle}
+        if self.controls:
+            state["controls"] = self.controls
+        return state

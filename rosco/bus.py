@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+import queue
 import re
 import threading
 import time
@@ -20,6 +21,8 @@ DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 # Images are compressed but still span many datagrams; a large kernel receive
 # buffer keeps a burst of fragments from being dropped (LCM drops the whole message).
 RECV_BUF_BYTES = 4 * 1024 * 1024
+DISPATCH_TIMEOUT_MS = 10        # how often the handler thread looks for a stop or a subscription change
+CHANGE_WAIT_S = 5.0
 
 
 class LcmMessage(Protocol):
@@ -81,6 +84,8 @@ class Bus:
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._changes: queue.Queue[tuple[Callable[[], None], threading.Event]] = queue.Queue()
+        self._changes_lock = threading.Lock()
 
     def publish(self, channel: str, msg: LcmMessage) -> None:
         self._lc.publish(channel, msg.encode())
@@ -107,22 +112,54 @@ class Bus:
             except Exception:
                 self.log.exception("handler for channel '%s' failed", chan)
 
-        sub._lcm_sub = self._lc.subscribe(_exact(channel), on_message)
-        if queue_capacity is not None:
-            sub._lcm_sub.set_queue_capacity(queue_capacity)
+        def add() -> None:
+            sub._lcm_sub = self._lc.subscribe(_exact(channel), on_message)
+            if queue_capacity is not None:
+                sub._lcm_sub.set_queue_capacity(queue_capacity)
+
         self._subs.append(sub)
+        self._on_handler_thread(add)
         return sub
 
-    def subscribe_raw(self, channel: str, handler: Callable[[str, bytes], None]) -> Any:
+    def subscribe_raw(self, channel: str, handler: Callable[[str, bytes], None]) -> Subscription:
         """Undecoded bytes, for tools that handle any type (benchmarks, fuzzing, logs)."""
-        return self._lc.subscribe(_exact(channel), handler)
+        sub = Subscription(channel, bytes, lambda _data: None)
+
+        def add() -> None:
+            sub._lcm_sub = self._lc.subscribe(_exact(channel), handler)
+
+        self._on_handler_thread(add)
+        return sub
 
     def unsubscribe(self, sub: Subscription) -> None:
-        if isinstance(sub, Subscription):
-            self._lc.unsubscribe(sub._lcm_sub)
+        if sub in self._subs:
             self._subs.remove(sub)
-        else:
-            self._lc.unsubscribe(sub)
+        self._on_handler_thread(lambda: self._lc.unsubscribe(sub._lcm_sub))
+
+    def _on_handler_thread(self, change: Callable[[], None]) -> None:
+        """Runs a change of the subscriptions where no dispatch can be under way.
+
+        lcm 1.5.3 is not safe against a thread (un)subscribing while another one dispatches
+        (lcm-proj/lcm#619: a use-after-free, the executive died of SIGSEGV; regression test
+        in tests/test_bus.py), nor against a handler removing itself (lcm-proj/lcm#621). So
+        once the handler thread runs, it makes every change itself between two dispatches:
+        other threads wait for it; a handler's own change runs right after it returns.
+        """
+        if self._thread is None:
+            with self._changes_lock:
+                change()
+            return
+        done = threading.Event()
+        self._changes.put((change, done))
+        if threading.current_thread() is self._thread:
+            return
+        deadline = time.monotonic() + CHANGE_WAIT_S
+        while not done.wait(DISPATCH_TIMEOUT_MS / 1e3):
+            if self._thread is None:          # it stopped meanwhile: nothing dispatches any more
+                self._run_changes()
+            elif time.monotonic() > deadline:
+                raise RuntimeError(f"bus '{self.name}': the handler thread took no subscription change "
+                                   f"within {CHANGE_WAIT_S:g} s")
 
     @property
     def subscriptions(self) -> list[Subscription]:
@@ -138,9 +175,22 @@ class Bus:
     def _spin(self) -> None:
         while not self._stop.is_set():
             try:
-                self._lc.handle_timeout(50)
+                self._lc.handle_timeout(DISPATCH_TIMEOUT_MS)
             except Exception:
                 self.log.exception("LCM dispatch failed")
+            self._run_changes()
+        self._thread = None
+        self._run_changes()
+
+    def _run_changes(self) -> None:
+        while True:
+            try:
+                change, done = self._changes.get_nowait()
+            except queue.Empty:
+                return
+            with self._changes_lock:
+                change()
+            done.set()
 
     def close(self) -> None:
         self._stop.set()

@@ -1,0 +1,87 @@
+"""The Bus: subscriptions can come and go from any thread while messages flow.
+
+Regression: lcm 1.5.3 frees a subscription that the handler thread is dispatching to when
+another thread unsubscribes it (lcm-proj/lcm#619); the executive died of SIGSEGV that way.
+The churn runs in a child process so that a crash fails the test instead of pytest.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import threading
+
+from lcmtypes import trigger_t
+
+from rosco.bus import Bus
+from tests.support import wait_for
+
+# Two floods of messages and four threads subscribing and unsubscribing while handlers run:
+# before the fix, 3 of 8 such runs died of SIGSEGV.
+CHURN = textwrap.dedent("""
+    import threading
+    from lcmtypes import trigger_t
+    from rosco.bus import Bus
+
+    with Bus("churn") as bus, Bus("flood") as flood:
+        stop = threading.Event()
+
+        def publish():
+            msg = trigger_t()
+            while not stop.is_set():
+                flood.publish("churn", msg)
+
+        def churn():
+            for _ in range(3000):
+                bus.unsubscribe(bus.subscribe("churn", trigger_t, lambda m: sum(range(200))))
+
+        publishers = [threading.Thread(target=publish) for _ in range(2)]
+        churners = [threading.Thread(target=churn) for _ in range(4)]
+        for t in publishers + churners:
+            t.start()
+        for t in churners:
+            t.join()
+        stop.set()
+        for t in publishers:
+            t.join()
+        print("churned", len(bus.subscriptions))
+""")
+
+
+def test_subscribing_and_unsubscribing_from_threads_during_dispatch_does_not_crash():
+    done = subprocess.run([sys.executable, "-c", CHURN], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"exit {done.returncode}: {done.stderr[-2000:]}"
+    assert done.stdout.strip() == "churned 0"
+
+
+def test_a_handler_can_unsubscribe_itself_and_hears_nothing_more():
+    heard: list[trigger_t] = []
+    with Bus("self-remover") as bus, Bus("sender") as sender:
+        def once(msg: trigger_t) -> None:
+            heard.append(msg)
+            bus.unsubscribe(sub)
+
+        sub = bus.subscribe("once", trigger_t, once)
+        after: list[trigger_t] = []
+        bus.subscribe("once", trigger_t, after.append)
+        for _ in range(5):
+            sender.publish("once", trigger_t())
+        assert wait_for(lambda: len(after) == 5, timeout=5.0)
+        assert len(heard) == 1 and sub not in bus.subscriptions
+
+
+def test_unsubscribe_from_another_thread_returns_once_it_took_effect():
+    with Bus("remover") as bus, Bus("sender") as sender:
+        heard: list[trigger_t] = []
+        sub = bus.subscribe("gone", trigger_t, heard.append)
+        remover = threading.Thread(target=bus.unsubscribe, args=(sub,))
+        remover.start()
+        remover.join(timeout=5.0)
+        assert not remover.is_alive()
+        for _ in range(3):
+            sender.publish("gone", trigger_t())
+        marker: list[trigger_t] = []
+        bus.subscribe("gone-marker", trigger_t, marker.append)
+        sender.publish("gone-marker", trigger_t())
+        assert wait_for(lambda: marker, timeout=5.0)
+        assert heard == []

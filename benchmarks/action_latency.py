@@ -1,8 +1,10 @@
 """Raw LCM ping-pong vs. a no-op action round trip, between two processes over udpm.
 
 The parent times each round trip; the child echoes raw pings and serves the
-no-op action. Both paths wake the timing thread the same way (handler thread
-sets an event), so the difference is the action layer's own cost.
+no-op action twice: answered inline on its handler thread (like the raw echo),
+and executed on a worker thread (the path of every motion action). All paths
+wake the timing thread the same way (handler thread sets an event), so the
+differences are the action layer's own costs.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from lcmtypes import ping_goal_t, ping_result_t
 
 from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
 from rosco.bus import Bus
-from rosco.channels import BENCH_NOOP
+from rosco.channels import BENCH_NOOP, BENCH_NOOP_THREADED
 from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.process import ProcessContext
@@ -31,10 +33,12 @@ def serve() -> None:
     """The child: pong every raw ping, serve the no-op action, until SIGINT."""
     ctx = ProcessContext("bench-server")
     ctx.bus.subscribe_raw("bench/ping", lambda _chan, data: ctx.bus.publish_raw("bench/pong", data))
-    server = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP, lambda _h: ping_result_t()).start()
+    server = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP, lambda _h: ping_result_t(), inline=True).start()
+    threaded = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP_THREADED, lambda _h: ping_result_t()).start()
     print("READY", flush=True)
     ctx.spin()
     server.close()
+    threaded.close()
     ctx.close()
 
 
@@ -84,21 +88,29 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
         if child.stdout.readline().strip() != "READY":
             raise UserError("the benchmark server process did not start")
         with Bus("bench-client", url) as bus:
-            client = ActionClient(bus, Clock(bus, "wall"), BENCH_NOOP)
-            if not client.wait_for_server(5.0):
-                raise UserError("the benchmark's action server never showed up")
+            clock = Clock(bus, "wall")
+            client = ActionClient(bus, clock, BENCH_NOOP)
+            threaded_client = ActionClient(bus, clock, BENCH_NOOP_THREADED)
+            if not (client.wait_for_server(5.0) and threaded_client.wait_for_server(5.0)):
+                raise UserError("the benchmark's action servers never showed up")
             raw = _raw_rtts(bus, n)
             action = _action_rtts(client, n)
+            threaded = _action_rtts(threaded_client, n)
             client.close()
+            threaded_client.close()
     finally:
         child.terminate()
         child.wait(10)
     raw_p50, raw_p99 = _percentiles(raw)
     act_p50, act_p99 = _percentiles(action)
+    threaded_p50, threaded_p99 = _percentiles(threaded)
     return {"benchmark": "action-latency", "n": n, "lcm_url": url,
             "raw_lcm_rtt_us_p50": round(raw_p50, 1), "raw_lcm_rtt_us_p99": round(raw_p99, 1),
             "action_rtt_us_p50": round(act_p50, 1), "action_rtt_us_p99": round(act_p99, 1),
             "action_over_raw_p50": round(act_p50 / raw_p50, 2),
+            "threaded_action_rtt_us_p50": round(threaded_p50, 1),
+            "threaded_action_rtt_us_p99": round(threaded_p99, 1),
+            "threaded_action_over_raw_p50": round(threaded_p50 / raw_p50, 2),
             "target_action_p50_le_2x_raw": act_p50 <= 2 * raw_p50,
             "target_action_p99_le_2ms": act_p99 <= 2000.0}
 

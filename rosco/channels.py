@@ -69,7 +69,11 @@ PING = ActionSpec("ping", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t, lcmtyp
 
 BENCH_NOOP = ActionSpec("bench_noop", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t,
                         lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
-                        description="no-op action of `rosco bench action-latency`")
+                        description="no-op action of `rosco bench action-latency` (answered inline)")
+
+BENCH_NOOP_THREADED = ActionSpec("bench_noop_threaded", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t,
+                                 lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
+                                 description="no-op action of `rosco bench action-latency` (on a worker thread)")
 
 SNAPSHOT = ActionSpec("camera/snapshot", lcmtypes.snapshot_goal_t, lcmtypes.empty_t,
                       lcmtypes.snapshot_result_t, server="sim_bridge", clients=("perception",),
@@ -138,7 +142,7 @@ RGBD_SNAPSHOT = ActionSpec("perception/snapshot", lcmtypes.rgbd_snapshot_goal_t,
                            description="registered RGB, depth (and hi-res RGB) with the point cloud in any frame")
 PERCEPTION_ACTIONS: tuple[ActionSpec, ...] = (DETECT_TAGS, DETECT_FACE, RGBD_SNAPSHOT)
 
-ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,
+ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, BENCH_NOOP_THREADED, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,
                                    *BASE_ACTIONS, *PERCEPTION_ACTIONS)
 
 # The sim bridge's nominal rates, in sim time. Physics, PyBullet's joint motors (the servo

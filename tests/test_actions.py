@@ -218,3 +218,32 @@ def test_ending_a_goal_twice_is_refused_and_the_first_ending_stands(client, bus)
         server.close()
     assert handle.status is GoalStatus.SUCCEEDED
     assert errors and "cannot abort a goal that is SUCCEEDED" in str(errors[0])
+
+
+def test_an_inline_server_answers_on_its_handler_thread_with_the_same_semantics(client, bus):
+    from lcmtypes import ping_result_t
+
+    from rosco.actions import ActionServer
+
+    threads: list[str] = []
+
+    def execute(handle):
+        threads.append(threading.current_thread().name)
+        if handle.goal.payload == "fail":
+            raise ValueError("asked to fail")
+        result = ping_result_t()
+        result.payload = handle.goal.payload.upper()
+        return result
+
+    server = ActionServer(bus, Clock(bus), PING, execute, inline=True,
+                          validate=lambda g: "no empty payloads" if not g.payload else None).start()
+    try:
+        done = client.call(goal("quick"), timeout=5)
+        failed = client.call(goal("fail"), timeout=5)
+        rejected = client.call(goal(""), timeout=5)
+    finally:
+        server.close()
+    assert done.status is GoalStatus.SUCCEEDED and done.result.payload == "QUICK"
+    assert failed.status is GoalStatus.ABORTED and "asked to fail" in failed.text
+    assert rejected.status is GoalStatus.REJECTED and rejected.text == "no empty payloads"
+    assert threads == [f"lcm-{bus.name}"] * 2

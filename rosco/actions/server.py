@@ -8,6 +8,11 @@ without ending the goal succeeds it; raising aborts it with the error's text.
 Policies: "queue" (one goal at a time, later goals wait PENDING and can be
 recalled), "preempt" (a new goal preempts the active one and recalls the
 waiting ones: one owner of a resource, e.g. an arm) and "parallel".
+
+`inline=True` runs `execute` on the bus's handler thread the moment the goal
+arrives, as actionlib's goal callback does: for answers that take no time (a
+ping, a state query). It saves the hand-off to a worker thread; a slow
+`execute` would hold up every other message of the process.
 """
 from __future__ import annotations
 
@@ -82,13 +87,13 @@ class ActionServer:
                  execute: Callable[[ServerGoalHandle], Any], *,
                  validate: Callable[[Any], str | None] | None = None,
                  policy: str = "queue", heartbeat_hz: float = 10.0,
-                 keep_finished_s: float = 5.0, max_finished: int = 100) -> None:
+                 keep_finished_s: float = 5.0, max_finished: int = 100, inline: bool = False) -> None:
         if policy not in POLICIES:
             raise ValueError(f"unknown policy {policy!r}; use one of {POLICIES}")
         if heartbeat_hz < 5.0:
             raise ValueError("the status heartbeat must run at 5 Hz or more")
         self.bus, self.clock, self.spec = bus, clock, spec
-        self.execute, self.validate, self.policy = execute, validate, policy
+        self.execute, self.validate, self.policy, self.inline = execute, validate, policy, inline
         self.server_id = f"{spec.server}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         self._period = 1.0 / heartbeat_hz
         self._keep_finished_s, self._max_finished = keep_finished_s, max_finished
@@ -112,7 +117,7 @@ class ActionServer:
         self._subs = [self.bus.subscribe(self.spec.channel("goal"), action_goal_t, self._on_goal),
                       self.bus.subscribe(self.spec.channel("cancel"), goal_id_t, self._on_cancel)]
         self._spawn(self._heartbeat, "heartbeat")
-        if self.policy != "parallel":
+        if self.policy != "parallel" and not self.inline:
             self._spawn(self._work_queue, "worker")
         return self
 
@@ -178,7 +183,9 @@ class ActionServer:
                         self._cancel(other, "replaced by a newer goal")
             if self.policy != "parallel" and (self._busy or not self._pending.empty()):
                 self._status_changed(handle)  # it will wait: say so now, not at the heartbeat
-        if self.policy == "parallel":
+        if self.inline:
+            self._run(handle, announce=False)  # ends before anyone could hear it was active
+        elif self.policy == "parallel":
             self._spawn(self._run, f"goal-{handle.id}", handle)
         else:
             self._pending.put(handle)
@@ -223,12 +230,13 @@ class ActionServer:
             self._run(handle)
             self._busy = 0
 
-    def _run(self, handle: ServerGoalHandle) -> None:
+    def _run(self, handle: ServerGoalHandle, announce: bool = True) -> None:
         with self._lock:
             if handle.is_done:
                 return  # recalled while it waited
             self._transition(handle, "accept", "")
-            self._status_changed(handle)
+            if announce:
+                self._status_changed(handle)
         try:
             result = self.execute(handle)
         except Exception as exc:

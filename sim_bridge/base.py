@@ -1,5 +1,9 @@
 """The PR2's holonomic base: velocity commands with limits and a watchdog, and drifting odometry.
 
+A zero twist is a stop: the base then brakes with its wheels' full force (STOP_DECEL_MPS2)
+instead of at the controller's 2 m/s² comfort limit, so a cancel or an abort stops it as fast as
+the hardware can. (The watchdog's stop is the controller's ordinary ramp, as on the PR2.)
+
 The simulator moves the base as a whole (x, y, yaw) through a fixed constraint to the world
 whose target is advanced each physics step, with a bounded force: the base pushes against a
 wall instead of passing through it, and never tips. Odometry integrates the motion the base
@@ -20,6 +24,11 @@ MAX_ANGULAR_RPS = 2.0
 LINEAR_ACCEL_MPS2 = 2.0
 ANGULAR_ACCEL_RPS2 = 2.0
 WATCHDOG_S = 0.2
+# A commanded stop brakes with the wheels' full force, reference/pr2.md §3: 8 driven wheels x 7 N·m
+# (their effort limit) / 0.0748 m radius = 749 N, over the 263 kg of sim_bridge/robot/pr2.urdf.
+# Not more: it is what the motors can do, and the PR2 (centre of mass 0.45 m up, wheels
+# 0.22 m from the centre) would tip forward above about 5 m/s².
+STOP_DECEL_MPS2 = 2.8
 DRIVE_FORCE_N = 3000.0
 # How far the driven target may lead the real base: blocked by a wall, the base pushes
 # with bounded force and the target does not run away.
@@ -101,7 +110,8 @@ class HolonomicBase:
         if halted:
             self.velocity[:] = 0.0  # the run-stop stops the base within this tick
         else:
-            limit = np.array([LINEAR_ACCEL_MPS2, LINEAR_ACCEL_MPS2, ANGULAR_ACCEL_RPS2]) * dt
+            linear_accel = STOP_DECEL_MPS2 if fresh and not self._command.any() else LINEAR_ACCEL_MPS2
+            limit = np.array([linear_accel, linear_accel, ANGULAR_ACCEL_RPS2]) * dt
             self.velocity += np.clip(wanted - self.velocity, -limit, limit)
         if not self.velocity.any() and self._parked:
             return  # at rest and the constraint already holds it where it is

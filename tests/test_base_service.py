@@ -30,7 +30,7 @@ from services.base.obstacles import ObstacleLayer
 from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.planner import Costmap, Plan
 from services.robot_io import JointStates, arm_state
-from sim_bridge.base import LINEAR_ACCEL_MPS2
+from sim_bridge.base import STOP_DECEL_MPS2
 from sim_bridge.robot import ARM_JOINTS, TUCK_PRESETS
 from tests.support import Processes, wait_for
 
@@ -315,8 +315,9 @@ def test_cancel_stops_the_base_as_fast_as_it_can_brake(robot: Robot):
                                 lambda m: m.id == handle.id)
     assert handle.wait(10) and handle.status is GoalStatus.PREEMPTED, handle.text
     took = _stop_time(robot, cancelled_at)
-    # The base brakes at most at the bridge's 2 m/s^2: the budget is 0.1 s plus that braking.
-    braking = speed / LINEAR_ACCEL_MPS2
+    # Within 0.1 s the base brakes with its wheels' full force; stopping from v takes v / that on
+    # top (docs/base.md: no PR2 stops a walking-pace base in 0.1 s).
+    braking = speed / STOP_DECEL_MPS2
     print(f"cancel at {speed:.2f} m/s: stopped after {took * 1000:.0f} ms (braking alone takes {braking * 1000:.0f} ms)")
     assert took <= 0.1 + braking
     # A refined move is slow: it stops within 0.1 s outright.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import threading
 
@@ -73,6 +74,9 @@ def on_off(on: bool) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.gui and not os.environ.get("DISPLAY"):
+        raise UserError("make demo GUI=1 (rosco demo --gui) needs a display, and DISPLAY is not set: "
+                        "run it on a desktop session, or without GUI=1")
     deployment = DeploymentStore("default").get(DEPLOYMENT)
     behavior = behavior_path(deployment.behavior)
     if behavior is None:

@@ -39,6 +39,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="how much this run's light differs from the nominal one, drawn from --seed "
                              "(0: none; default 1)")
     args = parser.parse_args(argv)
+    if args.gui and not os.environ.get("DISPLAY"):
+        print("sim_bridge: error: --gui (or ROSCO_GUI=1) needs a display, and DISPLAY is not set: run it "
+              "on a desktop session (or under xvfb-run), or leave the GUI off", file=sys.stderr)
+        return 2
     ctx = ProcessContext("sim_bridge")
     try:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,

@@ -41,3 +41,11 @@ def test_bench_without_a_name_lists_the_benchmarks_and_an_unknown_one_is_an_erro
     unknown = rosco("bench", "nope")
     assert unknown.returncode == 2
     assert "no benchmark named 'nope'" in unknown.stderr and "Traceback" not in unknown.stderr
+
+
+def test_demo_gui_without_a_display_says_so_before_starting_anything(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    done = rosco("demo", "--gui", timeout=60)
+    assert done.returncode == 2
+    assert "needs a display, and DISPLAY is not set" in done.stderr and "Traceback" not in done.stderr
+    assert "launching" not in done.stdout

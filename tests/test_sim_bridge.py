@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
+import sys
 from typing import Iterator
 
 import cv2
@@ -322,3 +324,10 @@ def test_a_joint_yields_only_to_more_than_its_effort_limit(bridge, torque, yield
     bridge.servos.command([joint], [hold], [0.0], [limits.effort])
     run_for(bridge, 2.0)
     assert bool(moved > math.radians(5.0)) is yields, f"moved {math.degrees(moved):.1f} deg under {torque} N m"
+
+
+def test_gui_without_a_display_is_a_clear_error():
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"ROSCO_GUI": "1"}
+    done = subprocess.run([sys.executable, "-m", "sim_bridge"], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "needs a display, and DISPLAY is not set" in done.stderr and "Traceback" not in done.stderr

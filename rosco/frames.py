@@ -73,12 +73,21 @@ class Transform:
         return out
 
 
+# A transform as it came off the wire, (xyz, quat_xyzw): most edges are never looked up,
+# so a Transform (a scipy Rotation) is built only when one is.
+Raw = tuple[list[float], list[float]]
+
+
+def _transform(value: Transform | Raw) -> Transform:
+    return value if isinstance(value, Transform) else Transform.from_xyz_quat(*value)
+
+
 @dataclass
 class _Edge:
     parent: str
     is_static: bool
     stamps: deque = field(default_factory=deque)     # clock seconds, increasing
-    values: deque = field(default_factory=deque)     # Transform, parent <- child
+    values: deque = field(default_factory=deque)     # Transform or Raw, parent <- child
 
 
 class TransformBuffer:
@@ -98,9 +107,10 @@ class TransformBuffer:
     def _on_tf(self, msg: tf_t) -> None:
         for t in msg.transforms:
             self.add(t.header.frame_id, t.child_frame_id, t.header.utime / 1e6,
-                     Transform.from_xyz_quat(t.translation, t.rotation), t.is_static)
+                     (t.translation, t.rotation), t.is_static)
 
-    def add(self, parent: str, child: str, stamp: float, transform: Transform, is_static: bool = False) -> None:
+    def add(self, parent: str, child: str, stamp: float, transform: Transform | Raw,
+            is_static: bool = False) -> None:
         if not parent or not child or parent == child:
             return
         with self._lock:
@@ -178,26 +188,26 @@ class TransformBuffer:
 
     def _at(self, child: str, edge: _Edge, time: float | None, now: float) -> Transform:
         if edge.is_static:
-            return edge.values[-1]
+            return _transform(edge.values[-1])
         newest = edge.stamps[-1]
         if time is None:
             if now - newest > self.max_age_s:
                 raise FrameError(f"the transform {edge.parent} -> {child} is stale: last heard "
                                  f"{now - newest:.2f} s ago (is the process that publishes it running?)")
-            return edge.values[-1]
+            return _transform(edge.values[-1])
         if time > newest + 1e-6:
             if time - newest > self.max_age_s:
                 raise FrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: newest is "
                                  f"{time - newest:.2f} s older")
-            return edge.values[-1]
+            return _transform(edge.values[-1])
         if time < edge.stamps[0]:
             raise FrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: history starts at "
                              f"t={edge.stamps[0]:.3f}")
         i = bisect.bisect_left(edge.stamps, time)
         if edge.stamps[i] == time or i == 0:
-            return edge.values[i]
+            return _transform(edge.values[i])
         t0, t1 = edge.stamps[i - 1], edge.stamps[i]
-        a, b = edge.values[i - 1], edge.values[i]
+        a, b = _transform(edge.values[i - 1]), _transform(edge.values[i])
         w = (time - t0) / (t1 - t0)
         rotation = Slerp([0.0, 1.0], Rotation.concatenate([a.rotation, b.rotation]))([w])[0]
         return Transform(a.translation + w * (b.translation - a.translation), rotation)

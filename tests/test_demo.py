@@ -30,7 +30,8 @@ def test_action_latency_benchmark_prints_one_json_object():
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert result["n"] == 200
-    for key in ("raw_lcm_rtt_us_p50", "raw_lcm_rtt_us_p99", "action_rtt_us_p50", "action_rtt_us_p99"):
+    for key in ("raw_lcm_rtt_us_p50", "raw_lcm_rtt_us_p99", "action_rtt_us_p50", "action_rtt_us_p99",
+                "threaded_action_rtt_us_p50", "threaded_action_rtt_us_p99"):
         assert result[key] > 0
     assert result["raw_lcm_rtt_us_p50"] <= result["raw_lcm_rtt_us_p99"]
 
@@ -49,3 +50,12 @@ def test_demo_gui_without_a_display_says_so_before_starting_anything(monkeypatch
     assert done.returncode == 2
     assert "needs a display, and DISPLAY is not set" in done.stderr and "Traceback" not in done.stderr
     assert "launching" not in done.stdout
+
+
+def test_executive_benchmark_reports_transitions_load_and_stop_latency():
+    done = rosco("bench", "executive", "--json", "-n", "50", timeout=180)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["nodes"] == 50 and result["outcome"] == "succeeded"
+    assert 0 < result["raw_transitions_us_p50"] < result["transition_us_p50"]
+    assert 0 < result["stop_ms_p50"] <= result["stop_ms_max"]

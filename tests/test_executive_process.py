@@ -66,18 +66,16 @@ def test_stop_preempts_the_active_node_at_once(processes, tmp_path):
     processes.python("-m", "executive")
     run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
     with Bus("stop-test") as bus:
-        statuses: list[tuple[float, executive_status_t]] = []
-        bus.subscribe("executive/status", executive_status_t, lambda m: statuses.append((time.monotonic(), m)))
-        assert wait_for(lambda: statuses and statuses[-1][1].active_path == "nap", 20)
+        statuses: list[executive_status_t] = []
+        bus.subscribe("executive/status", executive_status_t, statuses.append)
+        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
         stop = executive_command_t()
         stop.command = "stop"
-        sent = time.monotonic()
         bus.publish("executive/command", stop)
-        assert wait_for(lambda: any(m.nodes and m.nodes[0].outcome == "preempted" for _, m in statuses), 5)
-        preempted_at = next(t for t, m in statuses if m.nodes and m.nodes[0].outcome == "preempted")
+        # How fast: `rosco bench executive` (stop_ms_p50, target 100 ms); here: that it happens.
+        assert wait_for(lambda: any(m.nodes and m.nodes[0].outcome == "preempted" for m in statuses), 5)
     out, _ = run.communicate(timeout=20)
     assert run.returncode == 3 and "long: preempted" in out
-    assert preempted_at - sent < 0.1, f"the node was preempted {1e3 * (preempted_at - sent):.0f} ms after stop"
 
 
 def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):

@@ -154,35 +154,44 @@ def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None =
 
 
 def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:
-    """Prints each node as it starts and ends; returns the exit code of the outcome."""
+    """Prints each node as it starts and ends; returns the exit code of the outcome.
+
+    Ctrl-C sends `stop` and keeps following, so the preempted outcome is still printed."""
     printed: dict[str, str] = {}
-    stop_sent = False
-    try:
-        while True:
+    heard_at = time.monotonic()
+    while True:
+        try:
             status = follower.next(0.5)
-            if status is None or status.run_id != run_id:
-                continue
-            for node in status.nodes:
-                key = f"{node.status}:{node.outcome}"
-                if printed.get(node.path) == key or node.status == "pending":
-                    continue
-                printed[node.path] = key
-                if node.status == "active":
-                    print(f"  > {node.path} ({node.block})", flush=True)
-                else:
-                    why = f": {node.reason}" if node.reason and node.outcome != "succeeded" else ""
-                    print(f"  < {node.path} -> {node.outcome} ({node.duration_s:.1f} s){why}", flush=True)
-            if status.state == "idle" and status.last_outcome:
-                why = f" ({status.reason})" if status.reason and status.last_outcome != "succeeded" else ""
-                print(f"{status.behavior}: {status.last_outcome}{why}", flush=True)
-                return EXIT_CODES.get(status.last_outcome, OTHER_OUTCOME_EXIT)
-    except KeyboardInterrupt:
-        if not stop_sent:
+        except KeyboardInterrupt:
             print("stopping the run ...", file=sys.stderr, flush=True)
             cmd = executive_command_t()
             cmd.command = "stop"
             bus.publish(COMMAND_CHANNEL, cmd)
-        return follow_run(bus, follower, run_id)
+            continue
+        if status is None:
+            if time.monotonic() - heard_at > EXECUTIVE_WAIT_S:
+                raise UserError(f"the executive fell silent for {EXECUTIVE_WAIT_S:g} s during the run "
+                                "(see `rosco ps` and its log)")
+            continue
+        heard_at = time.monotonic()
+        if status.run_id != run_id:
+            if printed:       # ours was under way: an executive that forgot it restarted
+                raise UserError("the executive lost the run (it restarted?): see `rosco ps` and its log")
+            continue
+        for node in status.nodes:
+            key = f"{node.status}:{node.outcome}"
+            if printed.get(node.path) == key or node.status == "pending":
+                continue
+            printed[node.path] = key
+            if node.status == "active":
+                print(f"  > {node.path} ({node.block})", flush=True)
+            else:
+                why = f": {node.reason}" if node.reason and node.outcome != "succeeded" else ""
+                print(f"  < {node.path} -> {node.outcome} ({node.duration_s:.1f} s){why}", flush=True)
+        if status.state == "idle" and status.last_outcome:
+            why = f" ({status.reason})" if status.reason and status.last_outcome != "succeeded" else ""
+            print(f"{status.behavior}: {status.last_outcome}{why}", flush=True)
+            return EXIT_CODES.get(status.last_outcome, OTHER_OUTCOME_EXIT)
 
 
 def show_status(args: argparse.Namespace) -> int:

@@ -1,6 +1,7 @@
 """The executive as a process, driven by the CLI: run, run one node, stop, step, trigger."""
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import time
@@ -98,3 +99,17 @@ def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
         subprocess.run([sys.executable, "-m", "rosco.cli", "trigger"], timeout=20)
     out, err = stepped.communicate(timeout=30)
     assert stepped.returncode == 0, out + err
+
+
+def test_ctrl_c_on_rosco_run_stops_the_run_and_still_reports_preempted(processes, tmp_path):
+    processes.python("-m", "executive")
+    run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
+    with Bus("ctrl-c-test") as bus:
+        statuses: list[executive_status_t] = []
+        bus.subscribe("executive/status", executive_status_t, statuses.append)
+        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
+        run.send_signal(signal.SIGINT)
+        out, err = run.communicate(timeout=20)
+    assert run.returncode == 3, out + err
+    assert "stopping the run" in err and "  < nap -> preempted" in out and "long: preempted" in out
+    assert out.count("  > nap (sleep)") == 1 and "Traceback" not in err

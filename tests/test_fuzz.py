@@ -1,20 +1,27 @@
-"""Garbage on every channel a process listens to is dropped with a warning; the process lives on."""
+"""Garbage on every channel a process listens to is dropped with a warning; the process lives on.
+
+The services (arm, gripper, base) run against a simulator, so that afterwards they can show they
+still serve by finishing a real goal; the garbage reaches the simulator too, on the channels the
+two share (clock, run_stop, ...).
+"""
 from __future__ import annotations
 
 import math
 import random
 import subprocess
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import pytest
-from lcmtypes import (action_goal_t, joint_command_t, joint_state_t, ping_goal_t, process_status_t,
-                      snapshot_goal_t, tactile_t, twist_t)
+from lcmtypes import (action_goal_t, gripper_goal_t, joint_command_t, joint_state_t, ping_goal_t,
+                      process_status_t, snapshot_goal_t, spine_goal_t, tactile_t, twist_t)
 
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.channels import PING, SNAPSHOT, ActionSpec, subscribed_by
+from rosco.channels import (ACTIONS, GRIPPER, NAVIGATE_REFINED, PING, SNAPSHOT, SPINE, ActionSpec,
+                            subscribed_by)
+from services.base.client import navigate_goal
 from rosco.clock import Clock
 from tests.support import wait_for
 
@@ -51,6 +58,7 @@ class Target:
     action: ActionSpec
     goal: Callable[[], object]
     check: Callable[[object], bool]
+    needs: list[list[str]] = field(default_factory=list)    # started first, not fuzz-checked
 
 
 def ping_goal() -> ping_goal_t:
@@ -65,16 +73,40 @@ def snapshot_goal() -> snapshot_goal_t:
     return goal
 
 
+def spine_goal() -> spine_goal_t:
+    goal = spine_goal_t()
+    goal.height = 0.0           # where the torso starts: done at once
+    return goal
+
+
+def gripper_goal() -> gripper_goal_t:
+    goal = gripper_goal_t()
+    goal.side, goal.gap = "left", 0.05
+    return goal
+
+
+SIMULATOR = ["-m", "sim_bridge", "--rtf", "1.0"]
 TARGETS = [
     Target("diagnostics", ["-m", "services.diagnostics"], PING, ping_goal,
            lambda result: result.payload == "still alive?"),
-    Target("sim_bridge", ["-m", "sim_bridge", "--rtf", "1.0"], SNAPSHOT, snapshot_goal,
+    Target("sim_bridge", SIMULATOR, SNAPSHOT, snapshot_goal,
            lambda result: result.rgb.size > 0),
+    Target("arm", ["-m", "services.arm"], SPINE, spine_goal,
+           lambda result: abs(result.height) < 0.005, needs=[SIMULATOR]),
+    Target("gripper", ["-m", "services.gripper"], GRIPPER, gripper_goal,
+           lambda result: abs(result.gap - 0.05) < 0.005 and not result.holding, needs=[SIMULATOR]),
+    Target("base", ["-m", "services.base"], NAVIGATE_REFINED, lambda: navigate_goal(0.0, 0.0, 0.0, "base_footprint"),
+           lambda result: result.position_error < 0.01, needs=[SIMULATOR]),
 ]
 
 
 @pytest.mark.parametrize("target", TARGETS, ids=lambda t: t.process)
 def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
+    for args in target.needs:
+        processes.python(*args, stderr=subprocess.DEVNULL)
+    if target.needs:
+        with Bus("fuzz-setup") as bus:
+            assert Clock(bus).wait_for_sim(60), "the simulator never came up"
     proc = processes.python(*target.args, stderr=subprocess.PIPE, text=True)
     stderr_lines: list[str] = []
     reader = threading.Thread(target=lambda: stderr_lines.extend(proc.stderr), daemon=True)
@@ -83,8 +115,11 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
     channels = subscribed_by(target.process)
     assert channels, f"the registry lists no channel that {target.process} subscribes to"
     with Bus("fuzzer") as bus:
-        client = ActionClient(bus, Clock(bus), target.action)
-        assert client.wait_for_server(30), f"{target.process} never came up"
+        # Every action server of the process up, so that each of their channels hears the garbage.
+        clock = Clock(bus)
+        clients = {spec.name: ActionClient(bus, clock, spec) for spec in ACTIONS if spec.server == target.process}
+        assert all(c.wait_for_server(30) for c in clients.values()), f"{target.process} never came up"
+        client = clients[target.action.name]
         for _ in range(5):
             for channel in channels + target.action.channels():
                 for data in garbage(rng, channel.type):
@@ -97,8 +132,8 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
         bad_payload.goal = b"\x00" * 12
         bad_payload.size = len(bad_payload.goal)
         bus.publish(target.action.channel("goal"), bad_payload)
-
-        client.close()
+        for c in clients.values():
+            c.close()
     # Still serving? Asked on a fresh connection, so the garbage queued on ours cannot crowd out the answer.
     with Bus("after-fuzz") as bus:
         client = ActionClient(bus, Clock(bus), target.action, lost_timeout=5.0)

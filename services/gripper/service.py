@@ -140,6 +140,8 @@ class GripperService:
         cells = np.array([msg.left_finger, msg.right_finger], dtype=float)
         if side is None or not np.all(np.isfinite(cells)):
             return
+        if side.last_tactile is not None and msg.header.utime / 1e6 <= side.last_tactile.stamp:
+            return      # stale or repeated (a stray zero sample would pull the baseline down for good)
         stalled = side.state is not None and side.state.stalled
         readings = side.tactile.update(msg.header.utime / 1e6, cells, stalled, releasing=side.opening)
         side.last_tactile = readings

@@ -7,4 +7,5 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "executive": ("benchmarks.executive", "per-transition cost of a 1,000-node behavior vs. bare transitions; load time"),
     "sim": ("benchmarks.sim", "raw PyBullet vs. the full sim bridge (real-time factors), snapshot cost"),
     "perception": ("benchmarks.perception", "tag pose errors at 1 m and 2 m, face frame error, snapshot round trip"),
+    "control": ("benchmarks.control", "halt on cancel, straight-line error, navigate / refined goal errors vs ground truth"),
 }

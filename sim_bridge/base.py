@@ -110,9 +110,15 @@ class HolonomicBase:
         if halted:
             self.velocity[:] = 0.0  # the run-stop stops the base within this tick
         else:
+            # The linear limit bounds the change of the velocity vector (not each axis: a diagonal
+            # motion would brake at sqrt(2) times it).
             linear_accel = STOP_DECEL_MPS2 if fresh and not self._command.any() else LINEAR_ACCEL_MPS2
-            limit = np.array([linear_accel, linear_accel, ANGULAR_ACCEL_RPS2]) * dt
-            self.velocity += np.clip(wanted - self.velocity, -limit, limit)
+            change = wanted - self.velocity
+            norm = float(np.hypot(*change[:2]))
+            if norm > linear_accel * dt:
+                change[:2] *= linear_accel * dt / norm
+            change[2] = np.clip(change[2], -ANGULAR_ACCEL_RPS2 * dt, ANGULAR_ACCEL_RPS2 * dt)
+            self.velocity += change
         if not self.velocity.any() and self._parked:
             return  # at rest and the constraint already holds it where it is
         self._parked = not self.velocity.any()

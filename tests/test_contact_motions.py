@@ -36,7 +36,10 @@ CHEST, DRAWER = "bedroom_drawers", "top"
 # READY_LEFT), and rolled a quarter turn so its fingers close above and below a horizontal bar.
 READY_RIGHT = dict(zip(robot.ARM_JOINTS["right"], (-0.11, 0.72, 0.25, -1.99, -2.62, -1.21, 0.0)))
 FINGERS_VERTICAL = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))    # roll -90 deg in base_footprint
-PULL_M = 0.20
+PULL_M = 0.15
+# Let go and back off this far: the bar (7 mm radius) clear of the fingertips (the arm reaches
+# 4 cm nearer the body from there, this close to the chest).
+BACK_OFF_M = 0.06
 # Closed, the fingertips reach this far ahead of the tool frame (measured: the drawer starts to
 # move when the tool frame is 1.9 cm short of its front).
 FIST_REACH_M = 0.02
@@ -145,7 +148,7 @@ def test_position_priority_pushes_an_open_drawer_shut(pr2: Robot):
     chest = _chest()
     bar, front = pr2.in_base(chest.bar), pr2.in_base(chest.front)
     assert pr2.extension() < 0.002
-    # Open it: the right gripper round the bar, pull 20 cm straight back, let go, back off.
+    # Open it: the right gripper round the bar, pull 15 cm straight back, let go, back off.
     untuck = pr2.arm.tuck(True, False, timeout=90)
     assert untuck.status is GoalStatus.SUCCEEDED, untuck.text
     ready = pr2.arm.move_joints([(2.5, READY_RIGHT)], timeout=60)
@@ -160,7 +163,7 @@ def test_position_priority_pushes_an_open_drawer_shut(pr2: Robot):
     opened = pr2.extension()
     assert opened > PULL_M - 0.03, f"the drawer opened only {opened * 100:.1f} cm"
     pr2.grip(0.08)
-    off = pr2.line(pr2.tool() - (0.04, 0, 0))   # off the bar, as far back as the arm reaches this close
+    off = pr2.line(pr2.tool() - (BACK_OFF_M, 0, 0))
     assert off.status is GoalStatus.SUCCEEDED, off.text
     fist = pr2.tool() + (0.0, 0.0, PUSH_ABOVE_BAR_M)
     lift = pr2.line(fist)

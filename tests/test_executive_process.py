@@ -35,6 +35,14 @@ def rosco(*args: str, **kwargs) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
+def statuses_once_active(bus: Bus, node: str) -> list[executive_status_t]:
+    """Every executive status heard from now on, returned once the run is in `node`."""
+    statuses: list[executive_status_t] = []
+    bus.subscribe("executive/status", executive_status_t, statuses.append)
+    assert wait_for(lambda: statuses and statuses[-1].active_path == node, 20)
+    return statuses
+
+
 def write(tmp_path: Path, text: str, name: str) -> Path:
     path = tmp_path / name
     path.write_text(text.replace("SPEECH", str(tmp_path / "speech.wav")))
@@ -45,9 +53,7 @@ def test_a_run_prints_each_node_waits_for_its_trigger_and_exits_0(processes, tmp
     processes.python("-m", "executive")
     run = rosco("run", str(write(tmp_path, BEHAVIOR, "chores.yaml")))
     with Bus("trigger-test") as bus:
-        statuses: list[executive_status_t] = []
-        bus.subscribe("executive/status", executive_status_t, statuses.append)
-        assert wait_for(lambda: statuses and statuses[-1].active_path == "wait", 20)
+        statuses_once_active(bus, "wait")
     assert subprocess.run([sys.executable, "-m", "rosco.cli", "trigger", "go"], timeout=20).returncode == 0
     out, err = run.communicate(timeout=30)
     assert run.returncode == 0, out + err
@@ -67,9 +73,7 @@ def test_stop_preempts_the_active_node_at_once(processes, tmp_path):
     processes.python("-m", "executive")
     run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
     with Bus("stop-test") as bus:
-        statuses: list[executive_status_t] = []
-        bus.subscribe("executive/status", executive_status_t, statuses.append)
-        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
+        statuses = statuses_once_active(bus, "nap")
         stop = executive_command_t()
         stop.command = "stop"
         bus.publish("executive/command", stop)
@@ -88,9 +92,7 @@ def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
     assert "  < hello -> succeeded" in single.stdout and "nap" not in single.stdout
     stepped = rosco("run", str(path), "--step")
     with Bus("step-test") as bus:
-        statuses: list[executive_status_t] = []
-        bus.subscribe("executive/status", executive_status_t, statuses.append)
-        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
+        statuses = statuses_once_active(bus, "nap")
         time.sleep(0.5)  # without a step, the 0.2 s nap must not have run
         assert statuses[-1].nodes[0].outcome == ""
         subprocess.run([sys.executable, "-m", "rosco.cli", "step"], timeout=20)
@@ -105,9 +107,7 @@ def test_ctrl_c_on_rosco_run_stops_the_run_and_still_reports_preempted(processes
     processes.python("-m", "executive")
     run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
     with Bus("ctrl-c-test") as bus:
-        statuses: list[executive_status_t] = []
-        bus.subscribe("executive/status", executive_status_t, statuses.append)
-        assert wait_for(lambda: statuses and statuses[-1].active_path == "nap", 20)
+        statuses_once_active(bus, "nap")
         run.send_signal(signal.SIGINT)
         out, err = run.communicate(timeout=20)
     assert run.returncode == 3, out + err

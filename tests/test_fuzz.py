@@ -10,6 +10,7 @@ import math
 import random
 import subprocess
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -124,6 +125,15 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
             for channel in channels + target.action.channels():
                 for data in garbage(rng, channel.type):
                     bus.publish_raw(channel.name, data)
+        # A channel the simulator also feeds (clock, joint states, ...) can drop a burst of garbage
+        # in a full queue while the process is stalled: again, until its warning shows.
+        def warned(channel) -> bool:
+            return any(f"channel '{channel.name}'" in line for line in list(stderr_lines))
+        deadline = time.monotonic() + 10.0
+        while not wait_for(lambda: all(warned(c) for c in channels), 0.2) and time.monotonic() < deadline:
+            for channel in [c for c in channels if not warned(c)]:
+                for data in garbage(rng, channel.type):
+                    bus.publish_raw(channel.name, data)
         for name, data in nonsense_commands():
             bus.publish_raw(name, data)
         # A well-formed envelope whose payload is not the action's goal is rejected, not fatal.
@@ -150,6 +160,6 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
     processes.stop_all()
     reader.join(5)
     for channel in channels:
-        assert any(f"channel '{channel.name}'" in line for line in stderr_lines), f"no warning named {channel.name}"
+        assert warned(channel), f"no warning named {channel.name}"
     warnings = [line for line in stderr_lines if "dropped a message" in line]
     assert len(warnings) <= 2 * len(channels + target.action.channels()), "warnings are not rate-limited"

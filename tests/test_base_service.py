@@ -342,3 +342,31 @@ def test_run_stop_aborts_navigation_and_the_base_stops(robot: Robot):
         assert refused.status is GoalStatus.ABORTED and "release it first" in refused.text
     finally:
         robot.run_stop(False)
+
+
+def test_a_goal_sent_as_the_set_comes_up_waits_for_the_first_scan_match():
+    """Regression: `rosco run --launch` sends navigate before the first scan has matched the map."""
+    import threading
+    from types import SimpleNamespace
+
+    from services.base.service import BaseService
+
+    service = BaseService.__new__(BaseService)  # only what the check reads
+    tucked = {**TUCK_PRESETS["l_arm_tucked"], **TUCK_PRESETS["r_arm_tucked"]}
+    service.run_stop = SimpleNamespace(engaged=False)
+    service.joints = SimpleNamespace(wait_for_first=lambda timeout: True, position=tucked)
+    localizer = service.localizer = SimpleNamespace(estimate=None, pose_now=lambda: localizer.estimate)
+    fix = threading.Timer(0.5, lambda: setattr(localizer, "estimate", SimpleNamespace(lost=False)))
+    fix.start()
+    service._check_can_navigate()  # waits for the fix instead of aborting "not localized yet"
+    assert localizer.estimate is not None
+
+
+def test_the_base_starts_where_ROSCO_START_POSE_parks_the_robot():
+    from services.base.__main__ import named_start_pose
+    from rosco.errors import UserError
+
+    assert named_start_pose("default", "bedroom_drawers") == (2.5, 6.2, 90.0)
+    assert named_start_pose("default", "1.5,2,-90") == (1.5, 2.0, -90.0)
+    with pytest.raises(UserError, match="ROSCO_START_POSE='kitchn'"):
+        named_start_pose("default", "kitchn")

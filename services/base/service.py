@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import math
 import threading
+import time
 from typing import Callable, Iterator
 
 import numpy as np
@@ -64,6 +65,7 @@ REFINED_SETTLE_XY_M = 0.002
 REFINED_SETTLE_YAW_RAD = math.radians(0.2)
 ODOM_FRESH_S = 0.1
 ODOM_LOST_S = 2.0
+FIRST_FIX_WAIT_S = 10.0         # a goal sent as the set comes up waits this long for the first scan match
 SIDES = ("left", "right")
 
 
@@ -423,6 +425,10 @@ class BaseService:
         if any(state != "tucked" for state in arms.values()):
             raise Stop("aborted", f"arms are not tucked (left: {arms['left']}, right: {arms['right']}): "
                                   "tuck them first")
+        deadline = time.monotonic() + FIRST_FIX_WAIT_S
+        while ((self.localizer.estimate is None or self.localizer.pose_now() is None)
+               and time.monotonic() < deadline and not self.run_stop.engaged):
+            time.sleep(0.05)
         estimate = self.localizer.estimate
         if estimate is None or self.localizer.pose_now() is None:
             raise Stop("aborted", "not localized yet: no laser scan has matched the map "

@@ -289,3 +289,26 @@ def test_no_text_crashes_the_loader(tmp_path, text):
         load_behavior(path)
     except BehaviorError:
         pass
+
+
+@pytest.mark.parametrize("duration, outcome", [(20.0, "timed_out"), (3.0, "aborted")])
+def test_position_priority_gives_timed_out_when_the_arm_gave_up_at_the_timeout(duration: float, outcome: str):
+    """Regression: the service's "still 6.1 cm from the goal after 20.0 s" was an abort, so a
+    behavior's `timed_out` transition (e.g. grasp from where the reach got to) never fired."""
+    from types import SimpleNamespace
+
+    from lcmtypes import position_priority_result_t
+
+    from executive.blocks import registry
+    from rosco.actions import GoalStatus
+
+    result = position_priority_result_t()
+    result.duration = duration
+    handle = SimpleNamespace(status=GoalStatus.ABORTED, result=result,
+                             text=f"the right tool frame is still 6.1 cm and 3.7 deg from the goal after {duration} s")
+    services = SimpleNamespace(call=lambda spec, goal, cancelled, timeout=None: (handle, False))
+    ctx = BlockContext("reach", "reach", threading.Event(), services, None)
+    block = registry()["position_priority"]
+    params = {p.name: p.default for p in block.params}
+    params.update(timeout=20.0)
+    assert block().run(ctx, params) == outcome

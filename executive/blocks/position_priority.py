@@ -30,7 +30,8 @@ class PositionPriority(Block):
         goal.arm, goal.frame, goal.pose = params["side"], params["frame"], pose_of(params)
         goal.linear_speed, goal.angular_speed = params["speed"], params["angular_speed"]
         goal.timeout, goal.max_effort = params["timeout"], params["max_effort"]
-        outcome, _ = call(ctx, POSITION_PRIORITY, goal)
-        if outcome == "aborted" and ctx.reason and "time" in ctx.reason[-1].lower():
+        outcome, result = call(ctx, POSITION_PRIORITY, goal)
+        # The service gives up at the timeout with its result (how long it tried): that is timed_out.
+        if outcome == "aborted" and result is not None and result.duration >= goal.timeout:
             return "timed_out"
         return outcome

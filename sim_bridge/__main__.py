@@ -35,6 +35,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--start-pose", metavar="NAME|X,Y,YAW", default=os.environ.get("ROSCO_START_POSE") or None,
                         help="start at a pose the home names (robot_start.poses), or at x,y (m) and yaw (deg) "
                              "(default: $ROSCO_START_POSE, else the home's default)")
+    parser.add_argument("--start-holding", metavar="SIDE:OBJECT", default=os.environ.get("ROSCO_START_HOLDING") or None,
+                        help="start with that arm untucked and the home's graspable object closed in its gripper, "
+                             "e.g. right:pill_box (default: $ROSCO_START_HOLDING, else empty-handed)")
     parser.add_argument("--lighting-variation", type=float, default=1.0,
                         help="how much this run's light differs from the nominal one, drawn from --seed "
                              "(0: none; default 1)")
@@ -47,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
                            stream_hz=args.stream_hz, start_room=args.start_room, start_pose=args.start_pose,
-                           lighting_variation=args.lighting_variation)
+                           lighting_variation=args.lighting_variation, start_holding=args.start_holding)
     except UserError as err:
         print(f"sim_bridge: error: {err}", file=sys.stderr)
         return 2

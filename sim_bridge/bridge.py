@@ -87,7 +87,7 @@ class SimBridge:
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
                  stream_hz: float = 0.0, start_room: str | None = None, start_pose: str | None = None,
-                 lighting_variation: float = 1.0) -> None:
+                 lighting_variation: float = 1.0, start_holding: str | None = None) -> None:
         self.bus = bus
         self.dt = 1.0 / PHYSICS_HZ
         self.rng = np.random.default_rng(seed)
@@ -100,9 +100,11 @@ class SimBridge:
         start = self.start_pose = self._start(start_pose)
         self.pr2 = robot.load_pr2(self.client, (start.x, start.y, 0.0), start.yaw)
         self._configure_robot()
+        self._point_head(start_pose)
         self.base = HolonomicBase(self.client, self.pr2.body_id, start, self.rng)
         if start_room:
             self.base.teleport(self.random_start(start_room, seed))
+        self.start_holding = self._start_holding(start_holding)
         self.sim_time = 0.0
         self.run_stopped = False
         self.steps = 0
@@ -160,6 +162,37 @@ class SimBridge:
             raise UserError(f"--start-pose {start_pose!r}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of "
                             f"home '{self.home.name}': {', '.join(sorted(named)) or 'it names none'}") from None
         return Pose2D(x, y, math.radians(yaw_deg))
+
+    def _point_head(self, start_pose: str | None) -> None:
+        """A named start pose may give head_deg [pan, tilt]: the head turned to see its tag."""
+        spec = self.home.spec.get("robot_start", {}).get("poses", {}).get(start_pose or "", {})
+        if "head_deg" not in spec:
+            return
+        angles = [math.radians(float(v)) for v in spec["head_deg"]]
+        for joint, value in zip(robot.HEAD_JOINTS, angles, strict=True):
+            p.resetJointState(self.pr2.body_id, self.pr2.joint_index[joint], value, physicsClientId=self.client)
+        self.servos.command(list(robot.HEAD_JOINTS), angles, [0.0, 0.0], [0.0, 0.0])
+
+    def _start_holding(self, spec: str | None) -> dict[str, str]:
+        """"side:object" (e.g. right:pill_box): that arm starts untucked with the home's graspable
+        object handed to its gripper, which closes on it a few seconds in. Returns {side: object}."""
+        if not spec:
+            return {}
+        side, _, name = spec.partition(":")
+        objects = {n: body for body, n in self.home.graspable.items()}
+        if side not in SIDES or not name:
+            raise UserError(f"--start-holding {spec!r}: give side:object, side 'left' or 'right' "
+                            f"(e.g. right:pill_box)")
+        if name not in objects:
+            raise UserError(f"--start-holding {spec!r}: home '{self.home.name}' has no graspable object "
+                            f"'{name}'; it has: {', '.join(sorted(objects)) or 'none'}")
+        c, body = self.client, self.pr2.body_id
+        carry = robot.TUCK_PRESETS[f"{side[0]}_arm_untucked"]
+        for joint, value in carry.items():
+            p.resetJointState(body, self.pr2.joint_index[joint], value, physicsClientId=c)
+        self.servos.command(list(carry), list(carry.values()), [0.0] * len(carry), [0.0] * len(carry))
+        self.grippers[side].hand_over(objects[name], self.pr2.link_index[robot.TOOL_FRAMES[side]], 0.0)
+        return {side: name}
 
     def random_start(self, room: str, seed: int) -> Pose2D:
         """A collision-free pose in the room's start region, facing anywhere (experiments only)."""
@@ -278,6 +311,7 @@ class SimBridge:
         halted = self.run_stopped
         self.servos.step(halted)
         for gripper in self.grippers.values():
+            gripper.update_hand_over(self.sim_time)
             gripper.step()
         self.base.step(self.dt, self.sim_time, halted)
         p.stepSimulation(physicsClientId=self.client)

@@ -15,6 +15,13 @@ import pybullet as p
 FINGER_TRAVEL_M = 0.045          # per finger; gap = sum, 0 .. 0.09 m
 DEFAULT_EFFORT_N = 50.0
 MAX_EFFORT_N = 100.0
+# An object handed to the gripper at start (`hand_over`): held between the open fingers, then
+# closed on after a while, then let go of.
+HAND_OVER_CLOSE_S = 3.0
+HAND_OVER_LET_GO_S = 1.0          # at the latest this long after the close starts
+HAND_OVER_EFFORT_N = 40.0
+HAND_OVER_HOLD_N = 50.0
+FINGER_COUPLING_N = 500.0         # the linkage between the two fingers (q_l = q_r)
 STALL_SPEED_MPS = 0.002
 STALL_ERROR_M = 0.002
 STALL_AFTER_S = 0.15
@@ -49,15 +56,57 @@ class Gripper:
     _baseline: np.ndarray = field(default=None)
     _last_velocity: np.ndarray | None = None
     _dirty: bool = True  # PyBullet motors keep their last command: resend only on change
+    _hand_over: tuple[int, float, float] | None = None   # constraint, close at (sim s), effort
     acceleration: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 9.81]))
 
     def __post_init__(self) -> None:
         self._baseline = self.rng.uniform(0.0, BASELINE_MAX_N, size=(2, len(self.cells[0])))
+        # The real PR2's fingers are one linkage: they open and close together, symmetric about
+        # the palm, so an object in the grip cannot be shoved off-centre with both fingers.
+        left, right = self.links.finger_joints
+        gear = p.createConstraint(self.body, left, self.body, right, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0],
+                                  physicsClientId=self.client)
+        p.changeConstraint(gear, gearRatio=-1, maxForce=FINGER_COUPLING_N, physicsClientId=self.client)
 
     def command(self, gap: float, max_effort: float) -> None:
         self.target_gap = float(np.clip(gap, 0.0, 2 * FINGER_TRAVEL_M))
         self.effort = float(np.clip(max_effort if max_effort > 0 else DEFAULT_EFFORT_N, 0.0, MAX_EFFORT_N))
         self._dirty = True
+
+    def hand_over(self, body: int, tool_link: int, now: float, close_after_s: float = HAND_OVER_CLOSE_S,
+                  effort: float = HAND_OVER_EFFORT_N) -> None:
+        """Someone puts a free body between the open fingertips (centred on the tool frame, aligned
+        with it) and holds it there; the gripper closes on it `close_after_s` later, and they let
+        go once it grips (`update_hand_over`). The fingertips are empty until then, the way a
+        gripper sensor's baseline is learnt."""
+        c = self.client
+        for joint in self.links.finger_joints:
+            p.resetJointState(self.body, joint, FINGER_TRAVEL_M, physicsClientId=c)
+        self.command(2 * FINGER_TRAVEL_M, effort)
+        state = p.getLinkState(self.body, tool_link, computeForwardKinematics=1, physicsClientId=c)
+        xyz, quat = state[4], state[5]
+        p.resetBasePositionAndOrientation(body, xyz, quat, physicsClientId=c)
+        p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=c)
+        # The hand holding it, fixed to the tool link (constraint frames are in its inertial frame).
+        inv_xyz, inv_quat = p.invertTransform(state[0], state[1])
+        rel_xyz, rel_quat = p.multiplyTransforms(inv_xyz, inv_quat, xyz, quat)
+        constraint = p.createConstraint(self.body, tool_link, body, -1, p.JOINT_FIXED, [0, 0, 0], rel_xyz,
+                                        [0, 0, 0], parentFrameOrientation=rel_quat, physicsClientId=c)
+        p.changeConstraint(constraint, maxForce=HAND_OVER_HOLD_N, physicsClientId=c)
+        self._hand_over = (constraint, now + close_after_s, effort)
+
+    def update_hand_over(self, now: float) -> None:
+        """Closes on a handed-over object when due; the person lets go once it stalls on it."""
+        if self._hand_over is None:
+            return
+        constraint, close_at, effort = self._hand_over
+        if now < close_at:
+            return
+        if self.target_gap > 0.0:
+            self.command(0.0, effort)
+        elif self.stalled or now >= close_at + HAND_OVER_LET_GO_S:
+            p.removeConstraint(constraint, physicsClientId=self.client)
+            self._hand_over = None
 
     def hold(self) -> None:
         self.target_gap = self.gap()

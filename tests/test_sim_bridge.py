@@ -202,6 +202,47 @@ def test_start_poses_by_name_or_numbers_and_a_clear_error_otherwise(bridge):
         bridge._start("kitchn")
 
 
+def test_start_holding_hands_the_object_to_the_gripper_and_it_closes_on_it(bridge):
+    with pytest.raises(UserError, match=r"--start-holding 'middle:pill_box': give side:object, side 'left' or 'right'"):
+        bridge._start_holding("middle:pill_box")
+    with pytest.raises(UserError, match=r"no graspable object 'pill_bx'; it has: pill_box"):
+        bridge._start_holding("right:pill_bx")
+    sim = SimBridge(None, seed=1, start_pose="person", start_holding="right:pill_box")
+    try:
+        gripper, box = sim.grippers["right"], next(b for b, n in sim.home.graspable.items() if n == "pill_box")
+        head = [p.getJointState(sim.pr2.body_id, sim.pr2.joint_index[j], physicsClientId=sim.client)[0]
+                for j in robot.HEAD_JOINTS]
+        assert np.degrees(head) == pytest.approx([-31, 26], abs=0.1)   # the pose's head_deg, at its tag
+        run_for(sim, 2.0)
+        # Held out between the open fingers first: the fingertips touch nothing (their baseline).
+        assert gripper.gap() > 0.085 and json.loads(sim.ground_truth().held_json)["right"] == ""
+        run_for(sim, 2.0)
+        assert json.loads(sim.ground_truth().held_json) == {"left": "", "right": "pill_box"}
+        assert gripper.stalled and gripper.gap() == pytest.approx(0.06, abs=0.005)
+        # Only the gripper holds it now: it goes where the hand goes.
+        z_before = p.getBasePositionAndOrientation(box, physicsClientId=sim.client)[0][2]
+        sim.servos.command(["r_shoulder_lift_joint"], [0.6], [0.0], [0.0])
+        run_for(sim, 2.0)
+        assert p.getBasePositionAndOrientation(box, physicsClientId=sim.client)[0][2] - z_before > 0.05
+        assert json.loads(sim.ground_truth().held_json)["right"] == "pill_box"
+        # The fingers are one linkage (as on the PR2): a shove across the grip does not push the
+        # object off-centre, one finger out and the other in.
+        tool = p.getLinkState(sim.pr2.body_id, sim.pr2.link_index[robot.TOOL_FRAMES["right"]],
+                              physicsClientId=sim.client)[5]
+        across = 30.0 * np.array(p.getMatrixFromQuaternion(tool)).reshape(3, 3)[:, 1]
+
+        def shove():
+            at = p.getBasePositionAndOrientation(box, physicsClientId=sim.client)[0]
+            p.applyExternalForce(box, -1, across.tolist(), at, p.WORLD_FRAME, physicsClientId=sim.client)
+
+        run_for(sim, 0.5, shove)
+        run_for(sim, 0.5)
+        left, right = (s[0] for s in gripper.finger_states())
+        assert left == pytest.approx(right, abs=0.002)
+    finally:
+        sim.close()
+
+
 @pytest.fixture
 def bridge_process(processes):
     proc = processes.python("-m", "sim_bridge", "--rtf", "1.0", "--seed", "3", stderr=subprocess.PIPE, text=True)

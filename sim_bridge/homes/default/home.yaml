@@ -55,7 +55,9 @@ robot_start:
     bedroom_drawers_reach: {xyz: [2.31, 6.7, 0.0], rpy_deg: [0, 0, 90]}
     bedroom_light: {xyz: [3.4, 5.6, 0.0], rpy_deg: [0, 0, -90]}
     kitchen_light: {xyz: [6.6, 2.9, 0.0], rpy_deg: [0, 0, 180]}
-    person: {xyz: [2.6, 1.8, 0.0], rpy_deg: [0, 0, 180]}
+    # The person's tag is low on the couch's arm: the head is turned down to it (head_deg: pan,
+    # tilt; positive tilt looks down), as a user parking the robot would point it.
+    person: {xyz: [2.3, 1.9, 0.0], rpy_deg: [0, 0, 180], head_deg: [-31, 26]}
   regions:
     living_room: [1.5, 0.8, 4.2, 3.2]
     kitchen: [5.8, 0.8, 8.2, 3.2]

@@ -28,7 +28,6 @@ import collections
 import math
 import os
 import random
-import signal
 import subprocess
 import sys
 import tempfile
@@ -41,6 +40,7 @@ import pinocchio as pin
 from lcmtypes import (goal_id_t, ground_truth_t, joint_state_t, odometry_t, reset_robot_goal_t)
 
 from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
+from benchmarks import processes
 from rosco.bus import Bus
 from rosco.channels import JOINT_TRAJECTORY, NAVIGATE, RESET_ROBOT
 from rosco.clock import Clock
@@ -53,7 +53,6 @@ from services.base.planner import CIRCUMSCRIBED_RADIUS_M, Costmap
 from services.robot_state import RobotModel
 from sim_bridge import robot
 
-REPO = Path(__file__).resolve().parents[1]
 DEFAULT_N = 5
 RTF = "2"
 ARMS = robot.ARM_JOINTS["left"] + robot.ARM_JOINTS["right"]
@@ -308,25 +307,10 @@ def _errors(expected: np.ndarray, actual: np.ndarray) -> tuple[float, float]:
 
 
 def _launch(url: str, home: Path) -> list[subprocess.Popen]:
-    env = dict(os.environ, LCM_DEFAULT_URL=url, ROSCO_HOME=str(home), PYTHONUNBUFFERED="1")
-    env.pop("ROSCO_START_POSE", None)           # the home's default start: open floor for the arms
-    commands = [["-m", "sim_bridge", "--rtf", RTF, "--seed", "3"], ["-m", "services.robot_state"],
-                ["-m", "services.arm"], ["-m", "services.base"]]
-    return [subprocess.Popen([sys.executable, *c], env=env, cwd=REPO, start_new_session=True,
-                             stdout=subprocess.DEVNULL, stderr=open(home / f"{c[1]}.log", "w")) for c in commands]
-
-
-def _stop(procs: list[subprocess.Popen]) -> None:
-    for proc in reversed(procs):
-        try:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(timeout=5)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            proc.wait()
+    # The home's default start (no $ROSCO_START_POSE): open floor for the arms.
+    return processes.launch(url, home, [["-m", "sim_bridge", "--rtf", RTF, "--seed", "3"],
+                                        ["-m", "services.robot_state"], ["-m", "services.arm"],
+                                        ["-m", "services.base"]], env={"ROSCO_START_POSE": None})
 
 
 def _stat(values: list[float], q: float, scale: float, digits: int = 2) -> float | None:
@@ -362,7 +346,7 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
                 finally:
                     rig.close()
         finally:
-            _stop(procs)
+            processes.stop(procs)
     result = {
         "benchmark": "control", "samples": samples, "rtf": float(RTF),
         "halt_ms_p50": _stat(halts, 50, 1e3, 1), "halt_ms_max": _stat(halts, 100, 1e3, 1),

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import random
-import signal
 import subprocess
 import sys
 import threading
@@ -28,6 +26,7 @@ from lcmtypes import (detect_face_goal_t, detect_tags_goal_t, ground_truth_t, jo
                       joint_state_t, rgbd_snapshot_goal_t, twist_t)
 
 from rosco.actions import ActionClient, GoalStatus
+from benchmarks import processes
 from rosco.bus import Bus
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT
 from rosco.clock import Clock
@@ -36,7 +35,6 @@ from services.perception import tag_frame
 from services.perception.cloud import decode_cloud
 from sim_bridge.robot import HEAD_CAMERA_FRAME
 
-REPO = Path(__file__).resolve().parents[1]
 # Living-room wall tags the robot can face from 1-2 m, and the side of their normal (degrees)
 # that keeps it clear of the room's corners.
 BENCH_TAGS = {1: (-25.0, 5.0), 4: (-5.0, 25.0)}
@@ -212,21 +210,8 @@ def snapshot(client: ActionClient, frame: str = "", stride: int = 2, with_hires:
 
 
 def _launch(url: str, home: Path) -> list[subprocess.Popen]:
-    env = dict(os.environ, LCM_DEFAULT_URL=url, ROSCO_HOME=str(home), PYTHONUNBUFFERED="1")
-    commands = [["-m", "sim_bridge", "--rtf", "2"], ["-m", "services.robot_state"],
-                ["-m", "services.perception", "--tag-hz", "0"]]
-    return [subprocess.Popen([sys.executable, *c], env=env, cwd=REPO, start_new_session=True,
-                             stdout=subprocess.DEVNULL, stderr=open(home / f"{c[1]}.log", "w")) for c in commands]
-
-
-def _stop(procs: list[subprocess.Popen]) -> None:
-    for proc in reversed(procs):
-        try:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(timeout=5)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    return processes.launch(url, home, [["-m", "sim_bridge", "--rtf", "2"], ["-m", "services.robot_state"],
+                                        ["-m", "services.perception", "--tag-hz", "0"]])
 
 
 def _stat(values: list[float], how=np.median, digits: int = 2) -> float | None:
@@ -300,7 +285,7 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
                     client.close()
                 scene.close()
         finally:
-            _stop(procs)
+            processes.stop(procs)
     result: dict = {"benchmark": "perception", "views_per_distance": views, "tag_size_m": 0.10}
     for key in ("1m", "2m"):
         result[f"tag_pos_err_mm_p50_{key}"] = _stat(errors.get(f"pos_{key}", []))

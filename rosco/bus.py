@@ -161,6 +161,10 @@ class Bus:
                 raise RuntimeError(f"bus '{self.name}': the handler thread took no subscription change "
                                    f"within {CHANGE_WAIT_S:g} s")
 
+    def on_handler_thread(self) -> bool:
+        """True in a handler: waiting there for a message would wait forever."""
+        return threading.current_thread() is self._thread
+
     @property
     def subscriptions(self) -> list[Subscription]:
         return list(self._subs)

@@ -33,6 +33,11 @@ class FrameError(UserError):
     """A lookup that cannot be answered; the message says which frame and why."""
 
 
+class StaleFrameError(FrameError):
+    """The frames are known and connected, but an edge between them has not been heard lately:
+    its publisher may only lag (a loaded machine), so waiting a little can help."""
+
+
 @dataclass(frozen=True)
 class Transform:
     """A rigid transform: `rotation` then `translation` (metres), parent <- child."""
@@ -135,7 +140,7 @@ class TransformBuffer:
 
     def can_transform(self, target: str, source: str, time: float | None = None) -> bool:
         try:
-            self.lookup(target, source, time)
+            self._lookup(target, source, time)
         except FrameError:
             return False
         return True
@@ -143,8 +148,21 @@ class TransformBuffer:
     def wait_for(self, target: str, source: str, timeout: float) -> bool:
         return self.clock.wait_until(lambda: self.can_transform(target, source), timeout)
 
-    def lookup(self, target: str, source: str, time: float | None = None) -> Transform:
-        """The pose of `source` in `target` (target <- source), at `time` or the newest."""
+    def lookup(self, target: str, source: str, time: float | None = None, wait_s: float = 0.0) -> Transform:
+        """The pose of `source` in `target` (target <- source), at `time` or the newest.
+
+        With `wait_s`, a stale edge is waited for up to that long (clock time) before the
+        StaleFrameError; never on the bus's handler thread, which is what delivers the edges."""
+        try:
+            return self._lookup(target, source, time)
+        except StaleFrameError:
+            if wait_s <= 0 or self._bus.on_handler_thread():
+                raise
+            if not self.clock.wait_until(lambda: self.can_transform(target, source, time), wait_s):
+                raise
+            return self._lookup(target, source, time)
+
+    def _lookup(self, target: str, source: str, time: float | None) -> Transform:
         if target == source:
             return Transform.identity()
         with self._lock:
@@ -192,12 +210,12 @@ class TransformBuffer:
         newest = edge.stamps[-1]
         if time is None:
             if now - newest > self.max_age_s:
-                raise FrameError(f"the transform {edge.parent} -> {child} is stale: last heard "
+                raise StaleFrameError(f"the transform {edge.parent} -> {child} is stale: last heard "
                                  f"{now - newest:.2f} s ago (is the process that publishes it running?)")
             return _transform(edge.values[-1])
         if time > newest + 1e-6:
             if time - newest > self.max_age_s:
-                raise FrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: newest is "
+                raise StaleFrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: newest is "
                                  f"{time - newest:.2f} s older")
             return _transform(edge.values[-1])
         if time < edge.stamps[0]:

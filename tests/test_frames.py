@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import threading
 from typing import Iterator
 
 import numpy as np
@@ -14,7 +15,8 @@ from scipy.spatial.transform import Rotation
 
 from rosco.bus import Bus
 from rosco.clock import Clock
-from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
+from rosco.frames import (FrameError, StaleFrameError, Transform, TransformBuffer, publish_transforms,
+                          transform_msg)
 from sim_bridge import robot
 from tests.support import wait_for
 
@@ -52,6 +54,31 @@ def test_lookup_at_a_past_time_interpolates(bus):
     halfway = buffer.lookup("odom", "base", now - 0.5)
     assert np.allclose(halfway.translation, [0.5, 0, 0])
     assert math.degrees(halfway.rotation.as_euler("xyz")[2]) == pytest.approx(45.0)
+
+
+def test_a_stale_edge_is_waited_for_when_asked_but_never_on_the_handler_thread(bus):
+    """Regression: under load robot_state's odom edge lagged 1.1 s and look_at was rejected."""
+    clock = Clock(bus, "wall")
+    buffer = TransformBuffer(bus, clock, max_age_s=0.2)
+    buffer.add("odom", "base", clock.now() - 1.0, Transform.identity())
+    with pytest.raises(StaleFrameError, match="odom -> base is stale"):
+        buffer.lookup("odom", "base")
+    fresh = threading.Timer(0.3, lambda: buffer.add("odom", "base", clock.now(), Transform.identity()))
+    fresh.start()
+    assert np.allclose(buffer.lookup("odom", "base", wait_s=5.0).translation, 0.0)
+    fresh.join()
+    buffer.add("odom", "base2", clock.now() - 1.0, Transform.identity())
+    on_handler: list[BaseException] = []
+
+    def look_up_in_a_handler(_msg: object) -> None:
+        try:
+            buffer.lookup("odom", "base2", wait_s=5.0)
+        except StaleFrameError as err:
+            on_handler.append(err)
+
+    bus.subscribe("stale-test", joint_state_t, look_up_in_a_handler)
+    bus.publish("stale-test", joint_state_t())
+    assert wait_for(lambda: on_handler, 2.0)   # raised at once: waiting there would block delivery
 
 
 def test_errors_name_the_frame_and_the_reason(bus):

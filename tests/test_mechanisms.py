@@ -162,7 +162,8 @@ def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> N
         sign = 1.0 if on else -1.0
         assert world.step(0.5, switch_press(switch, way, newtons), until=lambda: sign * switch.angle() > 0.02)
         world.step(1.0)
-        assert world.state(name) == {"on": on, "angle_rad": pytest.approx(sign * switch.throw_rad, abs=0.01)}
+        assert world.state(name) == {"on": on, "angle_rad": pytest.approx(sign * switch.throw_rad, abs=0.01),
+                                     **({"controls": room.name} if room else {})}
         if room is not None:
             assert room.light_on == on
             assert world.home.ground_truth()["lights"][room.name] == on
@@ -171,7 +172,8 @@ def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> N
 def test_switch_holds_against_a_push_below_its_detent(world: World) -> None:
     switch = world.home.mechanisms["living_light"]
     world.step(1.0, switch_press(switch, "off", 0.7 * switch.detent_torque_nm / switch.press_arm_m))
-    assert world.state("living_light") == {"on": True, "angle_rad": pytest.approx(switch.throw_rad, abs=0.01)}
+    assert world.state("living_light") == {"on": True, "angle_rad": pytest.approx(switch.throw_rad, abs=0.01),
+                                           "controls": "living_room"}
 
 
 # -- refrigerator ------------------------------------------------------------------------------
@@ -258,8 +260,9 @@ def test_default_home_builds_and_every_mechanism_reports_its_state(default_home:
     assert truth["fridge"] == {"door_angle_rad": 0.0, "latched": True}
     assert truth["closet_door"] == {"angle_rad": 0.0, "locked": True}
     assert truth["closet_button"] == {"pressed": False}
-    for name in SWITCHES:
-        assert set(truth[name]) == {"on", "angle_rad"}
+    for name in SWITCHES:         # a switch wired to a room's light says which room
+        assert set(truth[name]) == {"on", "angle_rad"} | ({"controls"} if name != "living_rocker" else set())
+    assert truth["closet_rocker"]["controls"] == "closet"
     assert truth["lights"]["living_room"] == truth["living_light"]["on"]
     assert set(truth["pill_box"]) == {"xyz"} and "pill_box" in default_home.graspable.values()
     json.dumps(truth)                                  # plain values, ready for a ground-truth channel

@@ -28,7 +28,6 @@ FEEDBACK_PERIOD_S = 0.1
 JOINT_STATES_TIMEOUT_S = 1.0
 TAKEOVER_WAIT_S = 1.0          # wall: how long a new goal waits for the old owner to let go
 RUN_STOP_TEXT = "run-stop engaged"
-FRAME_WAIT_S = 1.0             # sim: how long a motion's first lookup waits for a fresh frame
 
 
 class Interrupted(Exception):
@@ -141,27 +140,17 @@ class Motion:
         self.command(self.joints, np.array([position[n] + velocity[n] * age for n in self.joints]))
 
     def base_from(self, frame: str) -> Transform:
-        """service.base_from, robust to a tf publisher that stalls: the first lookup waits up
-        to FRAME_WAIT_S for a fresh transform; later, a stale edge keeps its last value for
-        the rest of the motion (as a named frame keeps its last known pose)."""
-        service = self.service
+        """service.base_from (which waits a little for a stale frame), and past the first
+        lookup, a frame gone stale keeps its last value for the rest of the motion (as a
+        named frame keeps its last known pose)."""
         try:
-            value = service.base_from(frame)
+            value = self.service.base_from(frame)
         except FrameError:
             if frame in self._frames:
                 return self._frames[frame]
-            if not service.clock.wait_until(lambda: self._can_look_up(frame), FRAME_WAIT_S):
-                raise
-            value = service.base_from(frame)
+            raise
         self._frames[frame] = value
         return value
-
-    def _can_look_up(self, frame: str) -> bool:
-        try:
-            self.service.base_from(frame)
-        except FrameError:
-            return False
-        return True
 
     def feedback_due(self) -> bool:
         now = self.service.clock.now()

@@ -16,7 +16,7 @@ from lcmtypes import joint_command_t
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.channels import (JOINT_TRAJECTORY, LOOK_AT, MOVE_HEAD, POSITION_PRIORITY, SAFE_MOVE, SPINE, TUCK,
                             VELOCITY_PRIORITY, ActionSpec)
-from rosco.frames import FrameError, Transform, TransformBuffer
+from rosco.frames import FrameError, StaleFrameError, Transform, TransformBuffer
 from rosco.process import ProcessContext
 from services.arm import cartesian, joint_motion, look_at, safe_move, tuck
 from services.arm.collision import CollisionModel
@@ -25,6 +25,8 @@ from services.arm.motion import RUN_STOP_TEXT, GoalFailed, Interrupted, JointArb
 from services.arm.trajectory import GoalError
 from services.robot_io import JointStates, RunStop
 from sim_bridge.robot import BASE_FRAME
+
+FRAME_WAIT_S = 1.0        # clock s a goal waits for a frame gone stale before it fails
 
 Validate = Callable[["ArmService", Any], str | None]
 Execute = Callable[["ArmService", ServerGoalHandle], Any]
@@ -86,13 +88,14 @@ class ArmService:
     def base_from(self, frame: str) -> Transform:
         """base_footprint <- frame now (empty: base_footprint). The robot's own links come from
         forward kinematics of the joint states (what the controllers use, never stale); every
-        other frame (odom, map, named frames) from tf."""
+        other frame (odom, map, named frames) from tf, waiting up to FRAME_WAIT_S for an edge
+        gone stale (its publisher may only lag on a loaded machine) except in validation."""
         if not frame or frame == BASE_FRAME:
             return Transform.identity()
         if self.kin.has_frame(frame):
             q = self.kin.configuration(dict(self.joints.position))
             return Transform.from_matrix(self.kin.frame_pose(self.kin.new_data(), q, frame).homogeneous)
-        return self.tf.lookup(BASE_FRAME, frame)
+        return self.tf.lookup(BASE_FRAME, frame, wait_s=FRAME_WAIT_S)
 
     @contextlib.contextmanager
     def motion(self, handle: ServerGoalHandle, joints: list[str], label: str) -> Iterator[Motion]:
@@ -119,6 +122,8 @@ class ArmService:
                 return "no joint states from the robot yet (is sim_bridge running?)"
             try:
                 return validate(self, goal)
+            except StaleFrameError:
+                return None   # maybe only a lagging publisher: execute waits for it (base_from)
             except (GoalError, FrameError) as err:
                 return str(err)
         return checked

@@ -65,6 +65,7 @@ REFINED_SETTLE_XY_M = 0.002
 REFINED_SETTLE_YAW_RAD = math.radians(0.2)
 ODOM_FRESH_S = 0.1
 ODOM_LOST_S = 2.0
+FRAME_WAIT_S = 1.0              # clock s a goal waits for a frame gone stale (a lagging publisher)
 FIRST_FIX_WAIT_S = 10.0         # a goal sent as the set comes up waits this long for the first scan match
 SIDES = ("left", "right")
 
@@ -395,7 +396,7 @@ class BaseService:
         """The goal's floor pose in `target`, by the frame tree as it is now."""
         local = Transform.from_xyz_quat(goal.pose.position, goal.pose.orientation)
         if goal.frame != target:
-            local = self.frames.lookup(target, goal.frame) * local
+            local = self.frames.lookup(target, goal.frame, wait_s=FRAME_WAIT_S) * local
         return geometry.from_transform(local)
 
     # -- navigate ---------------------------------------------------------------

@@ -61,17 +61,26 @@ class Gripper:
 
     def __post_init__(self) -> None:
         self._baseline = self.rng.uniform(0.0, BASELINE_MAX_N, size=(2, len(self.cells[0])))
-        # The real PR2's fingers are one linkage: they open and close together, symmetric about
-        # the palm, so an object in the grip cannot be shoved off-centre with both fingers.
+        # The real PR2's fingers are one linkage: they close together, symmetric about the palm,
+        # so an object in the grip cannot be shoved off-centre with both fingers. Modelled as a
+        # gear between the two finger joints while the gripper closes or holds; an open gripper's
+        # fingers stay independent (the coupled fingers absorb a tap on a wall that the
+        # accelerometer must feel as a bump).
         left, right = self.links.finger_joints
-        gear = p.createConstraint(self.body, left, self.body, right, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0],
-                                  physicsClientId=self.client)
-        p.changeConstraint(gear, gearRatio=-1, maxForce=FINGER_COUPLING_N, physicsClientId=self.client)
+        self._coupling = p.createConstraint(self.body, left, self.body, right, p.JOINT_GEAR, [0, 1, 0], [0, 0, 0],
+                                            [0, 0, 0], physicsClientId=self.client)
+        p.changeConstraint(self._coupling, gearRatio=-1, maxForce=0.0, physicsClientId=self.client)
+        self._coupled = False
 
     def command(self, gap: float, max_effort: float) -> None:
         self.target_gap = float(np.clip(gap, 0.0, 2 * FINGER_TRAVEL_M))
         self.effort = float(np.clip(max_effort if max_effort > 0 else DEFAULT_EFFORT_N, 0.0, MAX_EFFORT_N))
         self._dirty = True
+        coupled = self.target_gap < self.gap() - STALL_ERROR_M   # closing (on something, maybe)
+        if coupled != self._coupled:
+            self._coupled = coupled
+            p.changeConstraint(self._coupling, gearRatio=-1, maxForce=FINGER_COUPLING_N if coupled else 0.0,
+                               physicsClientId=self.client)
 
     def hand_over(self, body: int, tool_link: int, now: float, close_after_s: float = HAND_OVER_CLOSE_S,
                   effort: float = HAND_OVER_EFFORT_N) -> None:

@@ -187,7 +187,7 @@ class Bus:
         self._run_changes()
 
     def _run_changes(self) -> None:
-        while True:
+        while not self._changes.empty():     # checked first: this runs after every message
             try:
                 change, done = self._changes.get_nowait()
             except queue.Empty:

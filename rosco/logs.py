@@ -14,6 +14,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
@@ -28,6 +29,7 @@ from rosco.paths import lcm_tool
 
 LOG_SYNC_WORD = b"\xed\xa1\xda\x01"  # every LCM log event starts with it, big-endian
 TEXT_LIST_ITEMS = 8  # longer arrays are cut in text output (never in --json)
+FORWARD_DELAY_S = 0.5  # how long a stop signal to `rosco log` waits before it is passed on
 
 # Action envelopes carry their typed goal/feedback/result LCM-encoded in a byte field.
 PAYLOAD_FIELDS: dict[type, str] = {
@@ -257,16 +259,24 @@ def _channel_pattern(regex: str) -> re.Pattern:
 def _run_until_signal(cmd: list[str]) -> int:
     """Runs an lcm tool in our process group; SIGINT/SIGTERM are passed on so it closes its file.
 
-    Stopping by signal is the normal end of a recording, so it exits 0.
+    Stopping by signal is the normal end of a recording, so it exits 0. A Ctrl-C reaches the
+    whole group, the tool included, so the signal is passed on only if the tool is still running
+    a moment later (a signal sent to this process alone): a second SIGINT while lcm-logger shuts
+    down killed it with SIGPIPE (regression test in tests/test_logs.py).
     """
     stop_requested = False
     child: subprocess.Popen | None = None
 
+    def forward_if_still_running(signum: int) -> None:
+        if child is not None and child.poll() is None:
+            child.send_signal(signum)
+
     def forward(signum: int, _frame: object) -> None:
         nonlocal stop_requested
         stop_requested = True
-        if child is not None and child.poll() is None:
-            child.send_signal(signum)
+        timer = threading.Timer(FORWARD_DELAY_S, forward_if_still_running, (signum,))
+        timer.daemon = True
+        timer.start()
 
     previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -60,11 +60,11 @@ def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
 
 def test_graph_writes_mermaid_and_pictures_with_the_active_node(tmp_path):
     mmd = tmp_path / "handoff.mmd"
-    done = rosco("graph", "behaviors/handoff.yaml", "-o", str(mmd), "--active", "wait_for_take/wait")
+    done = rosco("graph", "behaviors/handoff.yaml", "-o", str(mmd), "--active", "wait_for_take/hold_out")
     assert done.returncode == 0, done.stderr
     text = mmd.read_text()
     assert text.startswith("flowchart TD") and "-->|start|" in text
-    assert "style" in text and "wait_for_take/wait" in text
+    assert "style" in text and "wait_for_take/hold_out" in text
     png = tmp_path / "handoff.png"
     assert rosco("graph", "behaviors/handoff.yaml", "-o", str(png)).returncode == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

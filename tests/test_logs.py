@@ -208,3 +208,14 @@ def test_record_refuses_to_overwrite_without_force(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "--force" in done.stderr and str(path) in done.stderr
     assert path.read_bytes() == b"keep me"
+
+
+def test_a_stop_signal_to_the_recorder_alone_is_passed_on_and_the_log_is_kept(processes, tmp_path, lcm_url):
+    path = tmp_path / "alone.lcmlog"
+    with (tmp_path / "recorder.out").open("w") as output:
+        recorder = processes.python("-m", "rosco.cli", "log", "record", str(path), stdout=output, stderr=output)
+    publisher = lcm.LCM(lcm_url)
+    assert wait_for(lambda: publisher.publish("junk", JUNK) or ("junk", JUNK) in logged(path), 20, poll=0.1)
+    recorder.send_signal(signal.SIGTERM)      # to `rosco log record` only, not to lcm-logger
+    assert recorder.wait(timeout=10) == 0, (tmp_path / "recorder.out").read_text()
+    assert ("junk", JUNK) in logged(path)

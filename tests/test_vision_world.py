@@ -234,7 +234,7 @@ def test_the_person_takes_an_object_held_at_their_hand(home: Home) -> None:
     assert tug_n > 15.0, f"no tug felt at the gripper ({tug_n:.1f} N)"
     # The gripper lets go: the person keeps the cup and draws it back to their lap.
     p.removeConstraint(gripper, physicsClientId=c)
-    for _ in range(int(2.0 / DT)):
+    for _ in range(int(2.5 / DT)):      # settle 0.5 s, draw back 0.6 s, down to the lap 1 s
         p.stepSimulation(physicsClientId=c)
         home.update(DT)
     xyz = np.array(p.getBasePositionAndOrientation(cup, physicsClientId=c)[0])
@@ -243,3 +243,4 @@ def test_the_person_takes_an_object_held_at_their_hand(home: Home) -> None:
     assert xyz[2] > 0.6, f"the cup fell ({xyz})"
     assert np.linalg.norm(xyz - np.array(state["hand_xyz"])) < TAKE_RADIUS_M
     assert (xyz - start) @ toward_person > 0.15, "the cup was not drawn toward the person"
+    assert state["hand_xyz"][2] < hand[2] - 0.04, "the hand did not come down to the lap"

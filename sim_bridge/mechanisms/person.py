@@ -53,7 +53,9 @@ TUG_M = 0.04                # the tug: this far toward the person...
 TUG_S = 0.3                 # ...over this long
 LET_GO_SETTLE_M = 0.015     # the object has reached the grip, and touches nothing else...
 LET_GO_AFTER_S = 0.5        # ...for this long: the gripper has let go
-WITHDRAW_S = 1.0            # the hand then goes back to the lap over this long
+DRAW_BACK_M = 0.15          # the hand first draws the object straight back, level, clear of the fingers...
+DRAW_BACK_S = 0.6           # ...over this long
+WITHDRAW_S = 1.0            # then goes down to the lap over this long
 YANKED_AWAY_M = 0.25        # pulled this far from the grip, the person lets go
 
 
@@ -84,7 +86,7 @@ class SeatedPerson(Mechanism):
         self._offered_s = 0.0
         self._held: int | None = None
         self._grip: int | None = None
-        self._phase = "waiting"    # waiting → tugging → holding → withdrawing → kept
+        self._phase = "waiting"    # waiting → tugging → holding → drawing_back → withdrawing → kept
         self._phase_s = 0.0
         self._grip_quat = (0.0, 0.0, 0.0, 1.0)
         # The current move of the grip pivot (tug or withdrawal), with the hand following it.
@@ -183,6 +185,12 @@ class SeatedPerson(Mechanism):
             if np.linalg.norm(pos - pivot) > LET_GO_SETTLE_M or self._touched_by_others():
                 self._phase_s = 0.0
             elif self._phase_s >= LET_GO_AFTER_S:
+                # Level and away from the robot first: a line straight to the lap, which is lower,
+                # could pass through the finger under the object.
+                self._start_move(pivot + self._direction((-1.0, 0.0, 0.0)) * DRAW_BACK_M, "drawing_back")
+        elif self._phase == "drawing_back":
+            self._move_grip(min(1.0, self._phase_s / DRAW_BACK_S))
+            if self._phase_s >= DRAW_BACK_S:
                 # Keep the object's offset from the hand while the hand goes to the lap.
                 self._start_move(pivot + (np.array(self._world(HAND_LAP)) - self.hand), "withdrawing")
         elif self._phase == "withdrawing":

@@ -74,10 +74,12 @@ class ExecutiveService:
                           reason=f"{cmd.file}: no node '{cmd.node}'; nodes: {', '.join(states)}")
                 return
             self._node_cancel = threading.Event()
-            self._set(active_path=cmd.node, behavior=behavior.name)
+            block, started = states[cmd.node].block.name, self.ctx.clock.now()
+            self._set(active_path=cmd.node, behavior=behavior.name,
+                      nodes=[_node(cmd.node, block, "active", "", 0.0, "")])
             outcome, reason = run_node(states[cmd.node], cmd.node, self.services, self._node_cancel)
             self._set(state="idle", active_path="", last_outcome=outcome, reason=reason,
-                      nodes=[_node(cmd.node, states[cmd.node].block.name, "done", outcome, 0.0, reason)])
+                      nodes=[_node(cmd.node, block, "done", outcome, self.ctx.clock.now() - started, reason)])
             return
         executor = Executor(behavior, self.services, step_mode=cmd.step_mode, on_status=self._on_progress)
         with self._lock:

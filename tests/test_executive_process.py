@@ -1,6 +1,7 @@
 """The executive as a process, driven by the CLI: run, run one node, stop, step, trigger."""
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -86,10 +87,12 @@ def test_stop_preempts_the_active_node_at_once(processes, tmp_path):
 def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
     processes.python("-m", "executive")
     path = write(tmp_path, BEHAVIOR, "chores.yaml")
-    single = subprocess.run([sys.executable, "-m", "rosco.cli", "run", str(path), "--node", "hello"],
+    single = subprocess.run([sys.executable, "-m", "rosco.cli", "run", str(path), "--node", "nap"],
                             capture_output=True, text=True, timeout=30)
     assert single.returncode == 0, single.stdout + single.stderr
-    assert "  < hello -> succeeded" in single.stdout and "nap" not in single.stdout
+    assert "  > nap (sleep)" in single.stdout and "wait" not in single.stdout
+    took = re.search(r"  < nap -> succeeded \((\d+\.\d) s\)", single.stdout)
+    assert took and float(took.group(1)) >= 0.2, single.stdout     # regression: it said 0.0 s
     stepped = rosco("run", str(path), "--step")
     with Bus("step-test") as bus:
         statuses = statuses_once_active(bus, "nap")

@@ -26,13 +26,9 @@ from __future__ import annotations
 
 import collections
 import math
-import os
 import random
-import subprocess
 import sys
-import tempfile
 import time
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -306,13 +302,6 @@ def _errors(expected: np.ndarray, actual: np.ndarray) -> tuple[float, float]:
             abs(math.degrees(geometry.wrap(expected[2] - actual[2]))))
 
 
-def _launch(url: str, home: Path) -> list[subprocess.Popen]:
-    # The home's default start (no $ROSCO_START_POSE): open floor for the arms.
-    return processes.launch(url, home, [["-m", "sim_bridge", "--rtf", RTF, "--seed", "3"],
-                                        ["-m", "services.robot_state"], ["-m", "services.arm"],
-                                        ["-m", "services.base"]], env={"ROSCO_START_POSE": None})
-
-
 def _stat(values: list[float], q: float, scale: float, digits: int = 2) -> float | None:
     return round(float(np.percentile(values, q)) * scale, digits) if values else None
 
@@ -320,33 +309,31 @@ def _stat(values: list[float], q: float, scale: float, digits: int = 2) -> float
 def run(n: int | None = None, quiet: bool = False) -> dict:
     samples = n or DEFAULT_N
     rng = np.random.default_rng(0)
-    url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
-    with tempfile.TemporaryDirectory() as home:
-        procs = _launch(url, Path(home))
-        try:
-            with Bus("bench-control", url) as bus:
-                clock = Clock(bus)
-                rig = Rig(bus, clock)
-                try:
-                    if not rig.wait_ready():
-                        raise RuntimeError("the launched set did not come up (sim clock, joint states, "
-                                           "ground truth, a localized base)")
-                    untucked = rig.arm.tuck(False, False, timeout=120)
-                    if untucked.status is not GoalStatus.SUCCEEDED:
-                        raise RuntimeError(f"could not untuck the arms: {untucked.text}")
-                    halts, halt_speeds = measure_halts(rig, samples, say)
-                    lines, line_misses = measure_lines(rig, samples, rng, say)
-                    tucked = rig.arm.tuck(True, True, timeout=120)
-                    if tucked.status is not GoalStatus.SUCCEEDED:
-                        raise RuntimeError(f"could not tuck the arms for navigation: {tucked.text}")
-                    nav, nav_failed = measure_navigation(rig, samples, say)
-                    refined, refined_failed = measure_refined(rig, samples, rng, say)
-                    base_halts, base_speeds = measure_base_halts(rig, samples, say)
-                finally:
-                    rig.close()
-        finally:
-            processes.stop(procs)
+    # The home's default start (no $ROSCO_START_POSE): open floor for the arms.
+    with processes.private_set([["-m", "sim_bridge", "--rtf", RTF, "--seed", "3"], ["-m", "services.robot_state"],
+                                ["-m", "services.arm"], ["-m", "services.base"]],
+                               env={"ROSCO_START_POSE": None}) as url:
+        with Bus("bench-control", url) as bus:
+            clock = Clock(bus)
+            rig = Rig(bus, clock)
+            try:
+                if not rig.wait_ready():
+                    raise RuntimeError("the launched set did not come up (sim clock, joint states, "
+                                       "ground truth, a localized base)")
+                untucked = rig.arm.tuck(False, False, timeout=120)
+                if untucked.status is not GoalStatus.SUCCEEDED:
+                    raise RuntimeError(f"could not untuck the arms: {untucked.text}")
+                halts, halt_speeds = measure_halts(rig, samples, say)
+                lines, line_misses = measure_lines(rig, samples, rng, say)
+                tucked = rig.arm.tuck(True, True, timeout=120)
+                if tucked.status is not GoalStatus.SUCCEEDED:
+                    raise RuntimeError(f"could not tuck the arms for navigation: {tucked.text}")
+                nav, nav_failed = measure_navigation(rig, samples, say)
+                refined, refined_failed = measure_refined(rig, samples, rng, say)
+                base_halts, base_speeds = measure_base_halts(rig, samples, say)
+            finally:
+                rig.close()
     result = {
         "benchmark": "control", "samples": samples, "rtf": float(RTF),
         "halt_ms_p50": _stat(halts, 50, 1e3, 1), "halt_ms_max": _stat(halts, 100, 1e3, 1),

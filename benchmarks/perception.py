@@ -14,12 +14,9 @@ from __future__ import annotations
 
 import json
 import math
-import random
-import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 from lcmtypes import (detect_face_goal_t, detect_tags_goal_t, ground_truth_t, joint_command_t,
@@ -209,83 +206,72 @@ def snapshot(client: ActionClient, frame: str = "", stride: int = 2, with_hires:
     return client.call(goal, timeout=30.0, server_timeout=20.0)
 
 
-def _launch(url: str, home: Path) -> list[subprocess.Popen]:
-    return processes.launch(url, home, [["-m", "sim_bridge", "--rtf", "2"], ["-m", "services.robot_state"],
-                                        ["-m", "services.perception", "--tag-hz", "0"]])
-
-
 def _stat(values: list[float], how=np.median, digits: int = 2) -> float | None:
     return round(float(how(values)), digits) if values else None
 
 
 def run(n: int | None = None, quiet: bool = False) -> dict:
-    import tempfile
-
     views = n or DEFAULT_VIEWS
     rng = np.random.default_rng(0)
-    url = f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
-    with tempfile.TemporaryDirectory() as home:
-        procs = _launch(url, Path(home))
-        try:
-            with Bus("bench-perception", url) as bus:
-                clock = Clock(bus)
-                scene = Scene(bus, clock)
-                if not scene.wait_ready(60):
-                    raise RuntimeError("the launched set did not come up (sim clock, truth, odom on tf)")
-                tags, faces, snaps = (ActionClient(bus, clock, spec, lost_timeout=5.0)   # a busy host's heartbeats
-                                      for spec in (DETECT_TAGS, DETECT_FACE, RGBD_SNAPSHOT))
-                errors: dict[str, list[float]] = {}
-                for distance in (1.0, 2.0):
-                    for i in range(views):
-                        tag_id = list(BENCH_TAGS)[i % len(BENCH_TAGS)]
-                        truth = scene.tag(tag_id)
-                        off = float(rng.uniform(*BENCH_TAGS[tag_id]))
-                        pose = scene.view_pose(truth.translation, truth.rotation.apply([0, 0, 1]), distance, off)
-                        if not scene.drive_to(*pose):
-                            errors.setdefault("unreached", []).append(1.0)
-                            say(f"could not reach {pose}")
-                            continue
-                        started = time.perf_counter()
-                        handle = detect_tags(tags, [tag_id])
-                        errors.setdefault("detect_tags_ms", []).append((time.perf_counter() - started) * 1e3)
-                        if handle.status is not GoalStatus.SUCCEEDED or handle.result.n_missing:
-                            errors.setdefault(f"missed_{distance:g}m", []).append(1.0)
-                            continue
-                        seen = scene.lookup("base_footprint", tag_frame(tag_id))
-                        true_in_base = scene.in_base(truth)
-                        key = f"{distance:g}m"
-                        errors.setdefault(f"pos_{key}", []).append(
-                            float(np.linalg.norm(seen.translation - true_in_base.translation)) * 1e3)
-                        errors.setdefault(f"rot_{key}", []).append(rotation_error_deg(seen, true_in_base))
-                        say(f"tag {tag_id} at {distance:g} m, {off:+.0f} deg: {errors[f'pos_{key}'][-1]:.1f} mm, "
-                            f"{errors[f'rot_{key}'][-1]:.2f} deg")
-                face = true_face_xyz()
+    with processes.private_set([["-m", "sim_bridge", "--rtf", "2"], ["-m", "services.robot_state"],
+                                ["-m", "services.perception", "--tag-hz", "0"]]) as url:
+        with Bus("bench-perception", url) as bus:
+            clock = Clock(bus)
+            scene = Scene(bus, clock)
+            if not scene.wait_ready(60):
+                raise RuntimeError("the launched set did not come up (sim clock, truth, odom on tf)")
+            tags, faces, snaps = (ActionClient(bus, clock, spec, lost_timeout=5.0)   # a busy host's heartbeats
+                                  for spec in (DETECT_TAGS, DETECT_FACE, RGBD_SNAPSHOT))
+            errors: dict[str, list[float]] = {}
+            for distance in (1.0, 2.0):
                 for i in range(views):
-                    distance = float(rng.uniform(1.2, 2.0))     # nearer, the base meets the person's feet
-                    pose = scene.view_pose(face, np.array([1.0, 0.0, 0.0]), distance, float(rng.uniform(-20, 20)))
+                    tag_id = list(BENCH_TAGS)[i % len(BENCH_TAGS)]
+                    truth = scene.tag(tag_id)
+                    off = float(rng.uniform(*BENCH_TAGS[tag_id]))
+                    pose = scene.view_pose(truth.translation, truth.rotation.apply([0, 0, 1]), distance, off)
                     if not scene.drive_to(*pose):
                         errors.setdefault("unreached", []).append(1.0)
+                        say(f"could not reach {pose}")
                         continue
-                    handle = detect_face(faces, "bench_face")
-                    if handle.status is not GoalStatus.SUCCEEDED or not handle.result.found:
-                        errors.setdefault("face_missed", []).append(1.0)
-                        continue
-                    seen = scene.lookup("base_footprint", "bench_face").translation
-                    true_in_base = scene.robot().inverse().apply(face)
-                    errors.setdefault("face_cm", []).append(float(np.linalg.norm(seen - true_in_base)) * 100)
-                for _ in range(max(3, views)):
                     started = time.perf_counter()
-                    handle = snapshot(snaps, "base_footprint")
-                    _, xyz, _ = decode_cloud(bytes(handle.result.cloud))
-                    errors.setdefault("snapshot_ms", []).append((time.perf_counter() - started) * 1e3)
-                    errors.setdefault("cloud_bytes", []).append(float(handle.result.cloud_size))
-                    errors.setdefault("cloud_points", []).append(float(len(xyz)))
-                for client in (tags, faces, snaps):
-                    client.close()
-                scene.close()
-        finally:
-            processes.stop(procs)
+                    handle = detect_tags(tags, [tag_id])
+                    errors.setdefault("detect_tags_ms", []).append((time.perf_counter() - started) * 1e3)
+                    if handle.status is not GoalStatus.SUCCEEDED or handle.result.n_missing:
+                        errors.setdefault(f"missed_{distance:g}m", []).append(1.0)
+                        continue
+                    seen = scene.lookup("base_footprint", tag_frame(tag_id))
+                    true_in_base = scene.in_base(truth)
+                    key = f"{distance:g}m"
+                    errors.setdefault(f"pos_{key}", []).append(
+                        float(np.linalg.norm(seen.translation - true_in_base.translation)) * 1e3)
+                    errors.setdefault(f"rot_{key}", []).append(rotation_error_deg(seen, true_in_base))
+                    say(f"tag {tag_id} at {distance:g} m, {off:+.0f} deg: {errors[f'pos_{key}'][-1]:.1f} mm, "
+                        f"{errors[f'rot_{key}'][-1]:.2f} deg")
+            face = true_face_xyz()
+            for i in range(views):
+                distance = float(rng.uniform(1.2, 2.0))     # nearer, the base meets the person's feet
+                pose = scene.view_pose(face, np.array([1.0, 0.0, 0.0]), distance, float(rng.uniform(-20, 20)))
+                if not scene.drive_to(*pose):
+                    errors.setdefault("unreached", []).append(1.0)
+                    continue
+                handle = detect_face(faces, "bench_face")
+                if handle.status is not GoalStatus.SUCCEEDED or not handle.result.found:
+                    errors.setdefault("face_missed", []).append(1.0)
+                    continue
+                seen = scene.lookup("base_footprint", "bench_face").translation
+                true_in_base = scene.robot().inverse().apply(face)
+                errors.setdefault("face_cm", []).append(float(np.linalg.norm(seen - true_in_base)) * 100)
+            for _ in range(max(3, views)):
+                started = time.perf_counter()
+                handle = snapshot(snaps, "base_footprint")
+                _, xyz, _ = decode_cloud(bytes(handle.result.cloud))
+                errors.setdefault("snapshot_ms", []).append((time.perf_counter() - started) * 1e3)
+                errors.setdefault("cloud_bytes", []).append(float(handle.result.cloud_size))
+                errors.setdefault("cloud_points", []).append(float(len(xyz)))
+            for client in (tags, faces, snaps):
+                client.close()
+            scene.close()
     result: dict = {"benchmark": "perception", "views_per_distance": views, "tag_size_m": 0.10}
     for key in ("1m", "2m"):
         result[f"tag_pos_err_mm_p50_{key}"] = _stat(errors.get(f"pos_{key}", []))

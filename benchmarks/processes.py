@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 import os
+import random
 import signal
 import subprocess
 import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -37,3 +41,16 @@ def stop(procs: list[subprocess.Popen]) -> None:
             except ProcessLookupError:
                 pass
             proc.wait()
+
+
+@contextmanager
+def private_set(commands: list[list[str]], env: dict[str, str | None] | None = None) -> Iterator[str]:
+    """The processes on the caller's bus ($LCM_DEFAULT_URL) or a random private port, with a
+    throw-away ROSCo home, for the with-block; yields the bus URL and stops them all after."""
+    url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
+    with tempfile.TemporaryDirectory() as home:
+        procs = launch(url, Path(home), commands, env)
+        try:
+            yield url
+        finally:
+            stop(procs)

@@ -39,7 +39,7 @@ from sim_bridge.grippers import Gripper, GripperLinks
 from sim_bridge.laser import (BEAMS, RANGE_MAX_M, RANGE_MIN_M, ROBOT_COLLISION_GROUP,
                               BaseLaser)
 from sim_bridge.servos import JointServos, ServoJoint
-from sim_bridge.world import Home
+from sim_bridge.world import Home, start_pose
 
 log = logging.getLogger("rosco.sim_bridge")
 SIDES = ("left", "right")
@@ -76,10 +76,6 @@ class Schedule:
             return False
         self.next = max(self.next + self.period, now)
         return True
-
-
-def _pose2d(spec: dict) -> Pose2D:
-    return Pose2D(float(spec["xyz"][0]), float(spec["xyz"][1]), math.radians(float(spec.get("rpy_deg", [0, 0, 0])[2])))
 
 
 class SimBridge:
@@ -148,20 +144,9 @@ class SimBridge:
         self._state_joints = [n for n in self.pr2.movable_joints]
         self._state_indices = [self.pr2.joint_index[n] for n in self._state_joints]
 
-    def _start(self, start_pose: str | None) -> Pose2D:
+    def _start(self, given: str | None) -> Pose2D:
         """The home's default start, one of its named poses, or "x,y,yaw_deg"."""
-        starts = self.home.spec.get("robot_start", {})
-        if start_pose is None:
-            return _pose2d(starts.get("default", {"xyz": [0, 0, 0]}))
-        named = starts.get("poses", {})
-        if start_pose in named:
-            return _pose2d(named[start_pose])
-        try:
-            x, y, yaw_deg = (float(v) for v in start_pose.split(","))
-        except ValueError:
-            raise UserError(f"--start-pose {start_pose!r}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of "
-                            f"home '{self.home.name}': {', '.join(sorted(named)) or 'it names none'}") from None
-        return Pose2D(x, y, math.radians(yaw_deg))
+        return Pose2D(*start_pose(self.home.spec, given, f"--start-pose {given!r}"))
 
     def _point_head(self, start_pose: str | None) -> None:
         """A named start pose may give head_deg [pan, tilt]: the head turned to see its tag."""

@@ -8,29 +8,19 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from rosco.errors import UserError
 from rosco.process import ProcessContext
 from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.service import BaseService
+from sim_bridge.world import home_spec, start_pose
 
 
 def named_start_pose(home: str, text: str) -> tuple[float, float, float]:
-    """x, y (m), yaw (deg) of `text`: a pose the home names (robot_start.poses) or "x,y,yaw_deg",
-    as the simulator reads $ROSCO_START_POSE: the user tells the base where they parked it."""
-    from sim_bridge.world import HOMES_DIR
-
-    named = (yaml.safe_load((HOMES_DIR / home / "home.yaml").read_text()) or {}).get("robot_start", {}).get("poses", {})
-    if text in named:
-        xyz, rpy = named[text]["xyz"], named[text].get("rpy_deg", [0, 0, 0])
-        return float(xyz[0]), float(xyz[1]), float(rpy[2])
-    try:
-        x, y, yaw_deg = (float(v) for v in text.split(","))
-    except ValueError:
-        raise UserError(f"ROSCO_START_POSE={text!r}: give x,y,yaw_deg or a pose of home '{home}': "
-                        f"{', '.join(sorted(named)) or 'it names none'}") from None
-    return x, y, yaw_deg
+    """x, y (m), yaw (deg) of `text`, read as the simulator reads $ROSCO_START_POSE: the user
+    tells the base where they parked the robot."""
+    x, y, yaw = start_pose(home_spec(home), text, f"ROSCO_START_POSE={text!r}")
+    return x, y, math.degrees(yaw)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -5,7 +5,7 @@ variants need no code. Each `kind` of mechanism is one module that registers a `
 subclass; `Home` knows mechanisms only through that registry.
 """
 from sim_bridge.world.core import (HOMES_DIR, Home, HomeFileError, Mechanism, MechanismContext,
-                                   Pose, mechanism_kinds, register)
+                                   Pose, home_spec, mechanism_kinds, register, start_pose)
 
 __all__ = ["HOMES_DIR", "Home", "HomeFileError", "Mechanism", "MechanismContext", "Pose",
-           "mechanism_kinds", "register"]
+           "home_spec", "mechanism_kinds", "register", "start_pose"]

@@ -231,6 +231,29 @@ class Home:
         return truth
 
 
+def home_spec(name_or_path: str | Path) -> dict[str, Any]:
+    """The home's home.yaml as data, without building anything (for processes that only read it)."""
+    return _load_yaml(_home_file(name_or_path))
+
+
+def start_pose(spec: dict[str, Any], text: str | None, given_as: str) -> tuple[float, float, float]:
+    """Where the robot starts, (x, y, yaw in rad): the home's default (text None), one of its
+    named poses (robot_start.poses) or "x,y,yaw_deg". The simulator and the base both read it
+    so, from --start-pose or $ROSCO_START_POSE; `given_as` is how the user gave it, for the error."""
+    starts = spec.get("robot_start", {})
+    named = starts.get("poses", {})
+    if text is None or text in named:
+        chosen = named[text] if text is not None else starts.get("default", {"xyz": [0, 0, 0]})
+        return (float(chosen["xyz"][0]), float(chosen["xyz"][1]),
+                math.radians(float(chosen.get("rpy_deg", [0, 0, 0])[2])))
+    try:
+        x, y, yaw_deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise UserError(f"{given_as}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of home "
+                        f"'{spec.get('name', '?')}': {', '.join(sorted(named)) or 'it names none'}") from None
+    return x, y, math.radians(yaw_deg)
+
+
 def _home_file(name_or_path: str | Path) -> Path:
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml"):

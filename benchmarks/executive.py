@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import os
 import random
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -21,6 +19,7 @@ import numpy as np
 import yaml
 from transitions import Machine
 
+from benchmarks import processes
 from executive.behavior import load_behavior
 from executive.cli import StatusFollower, start_run
 from executive.engine import Executor
@@ -80,30 +79,24 @@ def _next_status(follower: StatusFollower, run_id: str, until) -> executive_stat
     raise UserError(f"the executive did not report the expected state within {STATUS_WAIT_S:g} s")
 
 
-def _stop_ms(url: str, folder: Path, stops: int) -> list[float]:
+def _stop_ms(folder: Path, stops: int) -> list[float]:
     """Wall ms from sending `stop` to hearing the top machine preempted, one run per stop."""
     behavior = nested_sleep(folder)
-    env = dict(os.environ, LCM_DEFAULT_URL=url, ROSCO_CLOCK="wall", PYTHONUNBUFFERED="1")
-    executive = subprocess.Popen([sys.executable, "-m", "executive"], env=env, stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL, start_new_session=True)
     samples = []
-    try:
-        with Bus("bench-stop", url) as bus:
-            follower = StatusFollower(bus)
-            for _ in range(stops):
-                run_id = start_run(bus, follower, behavior)
-                _next_status(follower, run_id, lambda s: s.active_path == "deep/deep/deep")
-                stop = executive_command_t()
-                stop.command = "stop"
-                sent = time.perf_counter()
-                bus.publish(COMMAND_CHANNEL, stop)
-                _next_status(follower, run_id, lambda s: any(
-                    node.path == "deep" and node.outcome == "preempted" for node in s.nodes))
-                samples.append((time.perf_counter() - sent) * 1e3)
-                _next_status(follower, run_id, lambda s: s.state == "idle")
-    finally:
-        executive.terminate()
-        executive.wait(10)
+    with processes.private_set([["-m", "executive"]], env={"ROSCO_CLOCK": "wall"}) as url, \
+            Bus("bench-stop", url) as bus:
+        follower = StatusFollower(bus)
+        for _ in range(stops):
+            run_id = start_run(bus, follower, behavior)
+            _next_status(follower, run_id, lambda s: s.active_path == "deep/deep/deep")
+            stop = executive_command_t()
+            stop.command = "stop"
+            sent = time.perf_counter()
+            bus.publish(COMMAND_CHANNEL, stop)
+            _next_status(follower, run_id, lambda s: any(
+                node.path == "deep" and node.outcome == "preempted" for node in s.nodes))
+            samples.append((time.perf_counter() - sent) * 1e3)
+            _next_status(follower, run_id, lambda s: s.state == "idle")
     return samples
 
 
@@ -135,7 +128,7 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
             outcome = executor.run()
             total_s = time.perf_counter() - run_started
             services.close()
-        stop_ms = _stop_ms(url, Path(tmp), STOPS)
+        stop_ms = _stop_ms(Path(tmp), STOPS)
     per_transition = np.diff(done_at) * 1e6
     raw = _raw_transitions_us(n)
     return {"benchmark": "executive", "nodes": n, "outcome": outcome,

@@ -247,3 +247,10 @@ def test_an_inline_server_answers_on_its_handler_thread_with_the_same_semantics(
     assert failed.status is GoalStatus.ABORTED and "asked to fail" in failed.text
     assert rejected.status is GoalStatus.REJECTED and rejected.text == "no empty payloads"
     assert threads == [f"lcm-{bus.name}"] * 2
+
+
+def test_status_values_map_to_their_enum_members_and_unknown_ones_are_refused():
+    assert [GoalStatus.of(int(status)) for status in GoalStatus] == list(GoalStatus)
+    for bad in (-1, 10, 127):
+        with pytest.raises(ValueError):
+            GoalStatus.of(bad)

@@ -93,6 +93,7 @@ class ActionClient:
         self.client_id = f"{bus.name}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
         self._lock = threading.Lock()
         self._heard: dict[str, float] = {}   # server_id -> monotonic time last heard
+        self._newest: tuple[float, str] = (float("-inf"), "")   # the server heard last, and when
         self._server_seen = threading.Condition(self._lock)
         self._handles: dict[str, ClientGoalHandle] = {}
         self._stop = threading.Event()
@@ -113,11 +114,12 @@ class ActionClient:
 
     # -- servers --------------------------------------------------------------
     def live_server(self) -> str | None:
-        """The most recently heard server instance that is still alive, if any."""
-        now = time.monotonic()
-        with self._lock:
-            alive = [(t, sid) for sid, t in self._heard.items() if now - t < self.lost_timeout]
-        return max(alive)[1] if alive else None
+        """The most recently heard server instance that is still alive, if any.
+
+        The one heard last is the newest; if it is silent, every other one is too.
+        """
+        heard_at, server_id = self._newest
+        return server_id if time.monotonic() - heard_at < self.lost_timeout else None
 
     def wait_for_server(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
@@ -186,9 +188,14 @@ class ActionClient:
         self.bus.publish(self.spec.channel("cancel"), msg)
 
     # -- incoming -------------------------------------------------------------
+    def _heard_from(self, server_id: str) -> None:
+        now = time.monotonic()
+        self._heard[server_id] = now
+        self._newest = (now, server_id)
+
     def _on_status(self, msg: goal_status_array_t) -> None:
         with self._lock:
-            self._heard[msg.server_id] = time.monotonic()
+            self._heard_from(msg.server_id)
             self._server_seen.notify_all()
             listed = set()
             for status in msg.status_list:
@@ -197,7 +204,7 @@ class ActionClient:
                     continue
                 listed.add(handle.id)
                 handle.text = status.text or handle.text
-                self._apply_status(handle, GoalStatus(status.status))
+                self._apply_status(handle, GoalStatus.of(status.status))
             if msg.complete:
                 # Only a goal the server has acknowledged can be forgotten: a heartbeat built
                 # before the goal arrived does not list it yet.
@@ -227,7 +234,7 @@ class ActionClient:
         handle = self._handles.get(msg.status.goal_id.id)
         if handle is None or handle.server_id != msg.server_id or handle.is_done:
             return
-        self._heard[msg.server_id] = time.monotonic()
+        self._heard_from(msg.server_id)
         try:
             handle.feedback = self.spec.feedback.decode(bytes(msg.feedback))
         except Exception as exc:
@@ -242,7 +249,7 @@ class ActionClient:
             handle = self._handles.get(msg.status.goal_id.id)
             if handle is None or handle.server_id != msg.server_id or handle.is_done:
                 return
-            self._heard[msg.server_id] = time.monotonic()
+            self._heard_from(msg.server_id)
             try:
                 handle.result = self.spec.result.decode(bytes(msg.result))
             except Exception as exc:
@@ -250,7 +257,7 @@ class ActionClient:
                 handle.text = f"result payload is not a valid {self.spec.result.__name__}: {exc}"
             else:
                 handle.text = msg.status.text
-            handle.status = GoalStatus(msg.status.status)
+            handle.status = GoalStatus.of(msg.status.status)
             handle.comm_state = C.DONE
             del self._handles[handle.id]
         self._complete(handle)

@@ -73,8 +73,9 @@ class ServerGoalHandle:
     def is_done(self) -> bool:
         return self.status.is_terminal
 
-    def status_msg(self) -> goal_status_t:
-        msg = goal_status_t()
+    def status_msg(self, msg: goal_status_t | None = None) -> goal_status_t:
+        """This goal's status, filled into `msg` (e.g. an envelope's own) or a new one."""
+        msg = msg or goal_status_t()
         msg.goal_id.id, msg.goal_id.stamp = self.id, self.stamp
         msg.status, msg.text = int(self.status), self.text
         return msg
@@ -191,11 +192,14 @@ class ActionServer:
             self._pending.put(handle)
 
     def _was_cancelled_early(self, handle: ServerGoalHandle) -> bool:
+        if 0 < handle.stamp <= self._last_cancel_stamp:
+            return True
+        if not self._cancelled_ids:
+            return False
         now = time.monotonic()
         self._cancelled_ids = {k: t for k, t in self._cancelled_ids.items()
                                if now - t < REMEMBERED_CANCEL_S}
-        return (self._cancelled_ids.pop(handle.id, None) is not None
-                or 0 < handle.stamp <= self._last_cancel_stamp)
+        return self._cancelled_ids.pop(handle.id, None) is not None
 
     def _on_cancel(self, msg: goal_id_t) -> None:
         with self._lock:
@@ -266,17 +270,17 @@ class ActionServer:
             self._finished.append(handle.id)
 
     # -- outgoing -------------------------------------------------------------
-    def _header(self) -> header_t:
+    def _fill_header(self, header: header_t) -> None:
         self._seq += 1
-        header = header_t()
         header.utime, header.seq = self.clock.now_utime(), self._seq
-        return header
 
     def _publish_result(self, handle: ServerGoalHandle, result: Any) -> None:
         if result is None:
             result = self.spec.result()
         msg = action_result_t()
-        msg.header, msg.server_id, msg.status = self._header(), self.server_id, handle.status_msg()
+        self._fill_header(msg.header)
+        msg.server_id = self.server_id
+        handle.status_msg(msg.status)
         msg.result = result.encode()
         msg.size = len(msg.result)
         # The result carries the final status; the status list shows it from the
@@ -286,7 +290,9 @@ class ActionServer:
     def _publish_feedback(self, handle: ServerGoalHandle, feedback: Any) -> None:
         msg = action_feedback_t()
         with self._lock:
-            msg.header, msg.server_id, msg.status = self._header(), self.server_id, handle.status_msg()
+            self._fill_header(msg.header)
+            msg.server_id = self.server_id
+            handle.status_msg(msg.status)
         msg.feedback = feedback.encode()
         msg.size = len(msg.feedback)
         self.bus.publish(self.spec.channel("feedback"), msg)
@@ -304,7 +310,8 @@ class ActionServer:
                 self._expire_finished()
                 handles = list(self._goals.values())
             msg = goal_status_array_t()
-            msg.header, msg.server_id, msg.complete = self._header(), self.server_id, complete
+            self._fill_header(msg.header)
+            msg.server_id, msg.complete = self.server_id, complete
             msg.status_list = [h.status_msg() for h in handles]
             msg.n = len(msg.status_list)
         self.bus.publish(self.spec.channel("status"), msg)

@@ -22,6 +22,15 @@ class GoalStatus(enum.IntEnum):
     def is_terminal(self) -> bool:
         return self in TERMINAL
 
+    @staticmethod
+    def of(value: int) -> "GoalStatus":
+        """GoalStatus(value) by table: the enum call costs a microsecond on every message."""
+        status = _BY_VALUE.get(value)
+        return status if status is not None else GoalStatus(value)  # the enum's own ValueError
+
+
+_BY_VALUE = {int(status): status for status in GoalStatus}
+
 
 TERMINAL = frozenset({GoalStatus.PREEMPTED, GoalStatus.SUCCEEDED, GoalStatus.ABORTED,
                       GoalStatus.REJECTED, GoalStatus.RECALLED, GoalStatus.LOST})

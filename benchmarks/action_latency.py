@@ -27,6 +27,7 @@ from rosco.process import ProcessContext
 
 DEFAULT_N = 2000
 WARMUP = 200
+BLOCK = 100
 
 
 def serve() -> None:
@@ -47,32 +48,42 @@ def _percentiles(samples_s: list[float]) -> tuple[float, float]:
     return float(np.percentile(us, 50)), float(np.percentile(us, 99))
 
 
-def _raw_rtts(bus: Bus, n: int) -> list[float]:
+def _interleaved_rtts(bus: Bus, client: ActionClient, threaded_client: ActionClient,
+                      n: int) -> dict[str, list[float]]:
+    """Round trips of the three kinds in alternating blocks, so each kind sees the same machine.
+
+    Measured as three long phases, a change of the machine's state between them (another
+    process waking, a frequency change) moved the ratio by +-0.5 from run to run. Within a
+    block the kind runs back to back, as it did in its phase (its code stays in the caches;
+    alternating every round trip would evict it and slow the raw path most).
+    """
     pong = threading.Event()
     bus.subscribe_raw("bench/pong", lambda _c, _d: pong.set())
-    payload = ping_goal_t().encode()
-    samples = []
-    for i in range(n + WARMUP):
+    payload, goal = ping_goal_t().encode(), ping_goal_t()
+
+    def raw() -> None:
         pong.clear()
-        start = time.perf_counter()
         bus.publish_raw("bench/ping", payload)
         if not pong.wait(2.0):
             raise UserError("benchmark server stopped answering raw pings")
-        if i >= WARMUP:
-            samples.append(time.perf_counter() - start)
-    return samples
 
-
-def _action_rtts(client: ActionClient, n: int) -> list[float]:
-    goal = ping_goal_t()
-    samples = []
-    for i in range(n + WARMUP):
-        start = time.perf_counter()
-        handle = client.send_goal(goal, server_timeout=5.0)
+    def action(on: ActionClient) -> None:
+        handle = on.send_goal(goal, server_timeout=5.0)
         if not handle.wait(2.0) or handle.status != GoalStatus.SUCCEEDED:
             raise UserError(f"no-op action failed: {handle}")
-        if i >= WARMUP:
-            samples.append(time.perf_counter() - start)
+
+    kinds = {"raw": raw, "action": lambda: action(client), "threaded": lambda: action(threaded_client)}
+    samples: dict[str, list[float]] = {kind: [] for kind in kinds}
+    for _ in range(WARMUP):
+        for round_trip in kinds.values():
+            round_trip()
+    while len(samples["raw"]) < n:
+        block = min(BLOCK, n - len(samples["raw"]))
+        for kind, round_trip in kinds.items():
+            for _ in range(block):
+                start = time.perf_counter()
+                round_trip()
+                samples[kind].append(time.perf_counter() - start)
     return samples
 
 
@@ -93,17 +104,15 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
             threaded_client = ActionClient(bus, clock, BENCH_NOOP_THREADED)
             if not (client.wait_for_server(5.0) and threaded_client.wait_for_server(5.0)):
                 raise UserError("the benchmark's action servers never showed up")
-            raw = _raw_rtts(bus, n)
-            action = _action_rtts(client, n)
-            threaded = _action_rtts(threaded_client, n)
+            samples = _interleaved_rtts(bus, client, threaded_client, n)
             client.close()
             threaded_client.close()
     finally:
         child.terminate()
         child.wait(10)
-    raw_p50, raw_p99 = _percentiles(raw)
-    act_p50, act_p99 = _percentiles(action)
-    threaded_p50, threaded_p99 = _percentiles(threaded)
+    raw_p50, raw_p99 = _percentiles(samples["raw"])
+    act_p50, act_p99 = _percentiles(samples["action"])
+    threaded_p50, threaded_p99 = _percentiles(samples["threaded"])
     return {"benchmark": "action-latency", "n": n, "lcm_url": url,
             "raw_lcm_rtt_us_p50": round(raw_p50, 1), "raw_lcm_rtt_us_p99": round(raw_p99, 1),
             "action_rtt_us_p50": round(act_p50, 1), "action_rtt_us_p99": round(act_p99, 1),

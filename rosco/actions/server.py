@@ -54,8 +54,17 @@ class ServerGoalHandle:
         self.goal = goal
         self.status = GoalStatus.PENDING
         self.text = ""
-        self.cancel_requested = threading.Event()
+        self._cancel_requested: threading.Event | None = None
         self.finished_at: float | None = None  # monotonic, for expiry from the status list
+
+    @property
+    def cancel_requested(self) -> threading.Event:
+        """Set once a cancel arrives. Made on first use: a goal answered at once never looks."""
+        if self._cancel_requested is None:
+            with self._server._lock:
+                if self._cancel_requested is None:
+                    self._cancel_requested = threading.Event()
+        return self._cancel_requested
 
     def publish_feedback(self, feedback: Any) -> None:
         self._server._publish_feedback(self, feedback)
@@ -249,7 +258,7 @@ class ActionServer:
                 self._finish(handle, "abort", None, f"{type(exc).__name__}: {exc}")
             return
         if not handle.is_done:
-            event = "canceled" if handle.cancel_requested.is_set() else "succeed"
+            event = "canceled" if handle.status == GoalStatus.PREEMPTING else "succeed"
             self._finish(handle, event, result, "")
 
     def _finish(self, handle: ServerGoalHandle, event: str, result: Any, text: str) -> None:

@@ -5,11 +5,10 @@ nothing else (the robot held where the bridge holds it: its base by a constraint
 by PyBullet motors, so neither run compares a resting, sleeping robot with a working one). bridge_rtf: the bridge itself, in this process, with every default publisher
 (on a private LCM port) and its servo loops, no camera streaming, run as fast as it can.
 
-Where the bridge's time goes, per second of sim time (ms): `physics_ms` (stepSimulation in
-the bridge's own scene), `tick_ms` (the rest of a tick without LCM: commands, servo loops
-and counterbalance, base, mechanisms, gripper sensing) and `sensors_lcm_ms` (building,
-encoding and publishing every sensor message, the laser's ray cast included). The bridge
-can be at most physics / (physics + tick + sensors) as fast as raw PyBullet.
+Where the bridge's time goes in that run, per second of sim time (ms): `physics_ms`
+(stepSimulation), `sensors_lcm_ms` (building, encoding and publishing every sensor
+message, the laser's ray cast included) and `tick_ms` (the rest: commands, servo loops and
+counterbalance, base, mechanisms, gripper sensing).
 """
 from __future__ import annotations
 
@@ -56,33 +55,18 @@ def _raw_rtf(sim_seconds: float) -> float:
         p.disconnect(client)
 
 
-def _bridge_without_lcm(sim_seconds: float) -> tuple[float, float]:
-    """Wall seconds per sim second: stepSimulation alone in the bridge's scene, a whole tick."""
-    bridge = SimBridge(None)
-    try:
-        steps = int(sim_seconds * PHYSICS_HZ)
-        start = time.perf_counter()
-        for _ in range(steps):
-            p.stepSimulation(physicsClientId=bridge.client)
-        physics = (time.perf_counter() - start) / sim_seconds
-        start = time.perf_counter()
-        bridge.run(threading.Event(), rtf=None, duration_s=sim_seconds)
-        return physics, (time.perf_counter() - start) / sim_seconds
-    finally:
-        bridge.close()
-
-
 def run(n: int | None = None, quiet: bool = False) -> dict:
     sim_seconds = float(n) if n else DEFAULT_SIM_SECONDS
     url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
     raw = _raw_rtf(sim_seconds)
-    physics_s, tick_s = _bridge_without_lcm(sim_seconds)
     with Bus("bench-sim", url) as bus:
         bridge = SimBridge(bus)
         try:
             start = time.perf_counter()
             bridge.run(threading.Event(), rtf=None, duration_s=sim_seconds)
-            bridge_rtf = sim_seconds / (time.perf_counter() - start)
+            wall = time.perf_counter() - start
+            bridge_rtf = sim_seconds / wall
+            spent = {part: seconds * 1e3 / sim_seconds for part, seconds in bridge.wall_s.items()}
             timings = {}
             for camera_name, key in (("head_rgbd", "rgbd_640_ms"), ("head_hires", "hires_ms")):
                 samples, sizes = [], []
@@ -98,6 +82,6 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
     return {"benchmark": "sim", "sim_seconds": sim_seconds, "physics_hz": PHYSICS_HZ,
             "raw_pybullet_rtf": round(raw, 2), "bridge_rtf": round(bridge_rtf, 2),
             "bridge_over_raw": round(bridge_rtf / raw, 2),
-            "physics_ms": round(physics_s * 1e3, 1), "tick_ms": round((tick_s - physics_s) * 1e3, 1),
-            "sensors_lcm_ms": round((1.0 / bridge_rtf - tick_s) * 1e3, 1), **timings,
+            "physics_ms": round(spent["physics"], 1), "sensors_lcm_ms": round(spent["sensors"], 1),
+            "tick_ms": round(wall * 1e3 / sim_seconds - spent["physics"] - spent["sensors"], 1), **timings,
             "target_bridge_ge_0_8_raw": bridge_rtf >= 0.8 * raw, "target_bridge_ge_5x": bridge_rtf >= 5.0}

@@ -104,6 +104,8 @@ class SimBridge:
         self.sim_time = 0.0
         self.run_stopped = False
         self.steps = 0
+        # Wall seconds spent in physics and in sensors out, for `rosco bench sim`.
+        self.wall_s = {"physics": 0.0, "sensors": 0.0}
         self._inbox: collections.deque[Callable[[], None]] = collections.deque()
         self._requests: collections.deque[Request] = collections.deque()
         self._seq = 0
@@ -299,7 +301,10 @@ class SimBridge:
             gripper.update_hand_over(self.sim_time)
             gripper.step()
         self.base.step(self.dt, self.sim_time, halted)
+        started = time.perf_counter()
         p.stepSimulation(physicsClientId=self.client)
+        stepped = time.perf_counter()
+        self.wall_s["physics"] += stepped - started
         self.home.update(self.dt)
         self.sim_time += self.dt
         self.steps += 1
@@ -307,7 +312,9 @@ class SimBridge:
             for gripper in self.grippers.values():
                 gripper.sense(self._sensing.period)
         if self.bus is not None:
+            started = time.perf_counter()
             self._publish()
+            self.wall_s["sensors"] += time.perf_counter() - started
         while self._requests:
             request = self._requests.popleft()
             try:

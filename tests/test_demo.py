@@ -36,6 +36,18 @@ def test_action_latency_benchmark_prints_one_json_object():
     assert result["raw_lcm_rtt_us_p50"] <= result["raw_lcm_rtt_us_p99"]
 
 
+def test_sim_benchmark_splits_the_bridges_time_into_physics_sensors_and_the_rest():
+    done = rosco("bench", "sim", "--json", "-n", "1")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["raw_pybullet_rtf"] > 0 and result["bridge_rtf"] > 0
+    parts = [result[key] for key in ("physics_ms", "sensors_lcm_ms", "tick_ms")]
+    assert min(parts) > 0
+    # The parts are the whole run: wall time per sim second is 1000 ms / real-time factor.
+    assert abs(sum(parts) - 1000.0 / result["bridge_rtf"]) < 0.01 * sum(parts) + 0.2
+    assert result["rgbd_640_bytes"] > 0 and result["hires_bytes"] > 0
+
+
 def test_bench_without_a_name_lists_the_benchmarks_and_an_unknown_one_is_an_error():
     listing = rosco("bench")
     assert listing.returncode == 0 and "action-latency" in listing.stdout

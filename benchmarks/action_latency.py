@@ -16,7 +16,7 @@ import threading
 import time
 
 import numpy as np
-from lcmtypes import ping_goal_t, ping_result_t
+from lcmtypes import empty_t, ping_goal_t
 
 from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
 from rosco.bus import Bus
@@ -34,8 +34,8 @@ def serve() -> None:
     """The child: pong every raw ping, serve the no-op action, until SIGINT."""
     ctx = ProcessContext("bench-server")
     ctx.bus.subscribe_raw("bench/ping", lambda _chan, data: ctx.bus.publish_raw("bench/pong", data))
-    server = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP, lambda _h: ping_result_t(), inline=True).start()
-    threaded = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP_THREADED, lambda _h: ping_result_t()).start()
+    server = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP, lambda _h: empty_t(), inline=True).start()
+    threaded = ActionServer(ctx.bus, ctx.clock, BENCH_NOOP_THREADED, lambda _h: empty_t()).start()
     print("READY", flush=True)
     ctx.spin()
     server.close()
@@ -59,7 +59,7 @@ def _interleaved_rtts(bus: Bus, client: ActionClient, threaded_client: ActionCli
     """
     pong = threading.Event()
     bus.subscribe_raw("bench/pong", lambda _c, _d: pong.set())
-    payload, goal = ping_goal_t().encode(), ping_goal_t()
+    payload, goal = ping_goal_t().encode(), empty_t()
 
     def raw() -> None:
         pong.clear()

@@ -7,31 +7,38 @@ DO NOT MODIFY BY HAND!!!!
 from io import BytesIO
 import struct
 
-import lcmtypes
-
 class action_goal_t(object):
     """
+    The goal, feedback and result envelopes are flat (no nested header or goal id): every
+    goal crosses the bus in one and comes back in another, and lcm-gen's Python spends
+    more on each nested struct than on its fields (docs/actions.md, "Cost").
+    
     server_id: the instance the client addressed; a server ignores goals
     addressed to another instance, so a respawned server never runs them.
+    goal_stamp and goal_id are the goal's id (goal_id_t's fields).
     """
 
-    __slots__ = ["header", "goal_id", "client_id", "server_id", "size", "goal"]
+    __slots__ = ["goal_stamp", "size", "goal_id", "client_id", "server_id", "goal"]
 
-    __typenames__ = ["lcmtypes.header_t", "lcmtypes.goal_id_t", "string", "string", "int32_t", "byte"]
+    __typenames__ = ["int64_t", "int32_t", "string", "string", "string", "byte"]
 
     __dimensions__ = [None, None, None, None, None, ["size"]]
 
     def __init__(self):
-        self.header = lcmtypes.header_t()
-        """ LCM Type: lcmtypes.header_t """
-        self.goal_id = lcmtypes.goal_id_t()
-        """ LCM Type: lcmtypes.goal_id_t """
+        self.goal_stamp = 0
+        """ LCM Type: int64_t """
+        self.size = 0
+        """
+        microseconds, the client's clock, when it sent the goal
+        LCM Type: int32_t
+        """
+
+        self.goal_id = ""
+        """ LCM Type: string """
         self.client_id = ""
         """ LCM Type: string """
         self.server_id = ""
         """ LCM Type: string """
-        self.size = 0
-        """ LCM Type: int32_t """
         self.goal = b""
         """ LCM Type: byte[size] """
 
@@ -42,10 +49,11 @@ class action_goal_t(object):
         return buf.getvalue()
 
     def _encode_one(self, buf):
-        assert self.header._get_packed_fingerprint() == lcmtypes.header_t._get_packed_fingerprint()
-        self.header._encode_one(buf)
-        assert self.goal_id._get_packed_fingerprint() == lcmtypes.goal_id_t._get_packed_fingerprint()
-        self.goal_id._encode_one(buf)
+        buf.write(struct.pack(">qi", self.goal_stamp, self.size))
+        __goal_id_encoded = self.goal_id.encode('utf-8')
+        buf.write(struct.pack('>I', len(__goal_id_encoded)+1))
+        buf.write(__goal_id_encoded)
+        buf.write(b"\0")
         __client_id_encoded = self.client_id.encode('utf-8')
         buf.write(struct.pack('>I', len(__client_id_encoded)+1))
         buf.write(__client_id_encoded)
@@ -54,7 +62,6 @@ class action_goal_t(object):
         buf.write(struct.pack('>I', len(__server_id_encoded)+1))
         buf.write(__server_id_encoded)
         buf.write(b"\0")
-        buf.write(struct.pack(">i", self.size))
         buf.write(bytearray(self.goal[:self.size]))
 
     @staticmethod
@@ -70,21 +77,20 @@ class action_goal_t(object):
     @staticmethod
     def _decode_one(buf):
         self = action_goal_t()
-        self.header = lcmtypes.header_t._decode_one(buf)
-        self.goal_id = lcmtypes.goal_id_t._decode_one(buf)
+        self.goal_stamp, self.size = struct.unpack(">qi", buf.read(12))
+        __goal_id_len = struct.unpack('>I', buf.read(4))[0]
+        self.goal_id = buf.read(__goal_id_len)[:-1].decode('utf-8', 'replace')
         __client_id_len = struct.unpack('>I', buf.read(4))[0]
         self.client_id = buf.read(__client_id_len)[:-1].decode('utf-8', 'replace')
         __server_id_len = struct.unpack('>I', buf.read(4))[0]
         self.server_id = buf.read(__server_id_len)[:-1].decode('utf-8', 'replace')
-        self.size = struct.unpack(">i", buf.read(4))[0]
         self.goal = buf.read(self.size)
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if action_goal_t in parents: return 0
-        newparents = parents + [action_goal_t]
-        tmphash = (0xbb382818b46a112e+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.goal_id_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0xcbbdc78634abbf03) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -7,25 +7,32 @@ DO NOT MODIFY BY HAND!!!!
 from io import BytesIO
 import struct
 
-import lcmtypes
-
 class action_result_t(object):
+    """ The result carries the goal's final status. """
 
-    __slots__ = ["header", "server_id", "status", "size", "result"]
+    __slots__ = ["utime", "seq", "goal_stamp", "status", "size", "server_id", "goal_id", "text", "result"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "lcmtypes.goal_status_t", "int32_t", "byte"]
+    __typenames__ = ["int64_t", "int64_t", "int64_t", "int8_t", "int32_t", "string", "string", "string", "byte"]
 
-    __dimensions__ = [None, None, None, None, ["size"]]
+    __dimensions__ = [None, None, None, None, None, None, None, None, ["size"]]
 
     def __init__(self):
-        self.header = lcmtypes.header_t()
-        """ LCM Type: lcmtypes.header_t """
-        self.server_id = ""
-        """ LCM Type: string """
-        self.status = lcmtypes.goal_status_t()
-        """ LCM Type: lcmtypes.goal_status_t """
+        self.utime = 0
+        """ LCM Type: int64_t """
+        self.seq = 0
+        """ LCM Type: int64_t """
+        self.goal_stamp = 0
+        """ LCM Type: int64_t """
+        self.status = 0
+        """ LCM Type: int8_t """
         self.size = 0
         """ LCM Type: int32_t """
+        self.server_id = ""
+        """ LCM Type: string """
+        self.goal_id = ""
+        """ LCM Type: string """
+        self.text = ""
+        """ LCM Type: string """
         self.result = b""
         """ LCM Type: byte[size] """
 
@@ -36,15 +43,19 @@ class action_result_t(object):
         return buf.getvalue()
 
     def _encode_one(self, buf):
-        assert self.header._get_packed_fingerprint() == lcmtypes.header_t._get_packed_fingerprint()
-        self.header._encode_one(buf)
+        buf.write(struct.pack(">qqqbi", self.utime, self.seq, self.goal_stamp, self.status, self.size))
         __server_id_encoded = self.server_id.encode('utf-8')
         buf.write(struct.pack('>I', len(__server_id_encoded)+1))
         buf.write(__server_id_encoded)
         buf.write(b"\0")
-        assert self.status._get_packed_fingerprint() == lcmtypes.goal_status_t._get_packed_fingerprint()
-        self.status._encode_one(buf)
-        buf.write(struct.pack(">i", self.size))
+        __goal_id_encoded = self.goal_id.encode('utf-8')
+        buf.write(struct.pack('>I', len(__goal_id_encoded)+1))
+        buf.write(__goal_id_encoded)
+        buf.write(b"\0")
+        __text_encoded = self.text.encode('utf-8')
+        buf.write(struct.pack('>I', len(__text_encoded)+1))
+        buf.write(__text_encoded)
+        buf.write(b"\0")
         buf.write(bytearray(self.result[:self.size]))
 
     @staticmethod
@@ -60,19 +71,20 @@ class action_result_t(object):
     @staticmethod
     def _decode_one(buf):
         self = action_result_t()
-        self.header = lcmtypes.header_t._decode_one(buf)
+        self.utime, self.seq, self.goal_stamp, self.status, self.size = struct.unpack(">qqqbi", buf.read(29))
         __server_id_len = struct.unpack('>I', buf.read(4))[0]
         self.server_id = buf.read(__server_id_len)[:-1].decode('utf-8', 'replace')
-        self.status = lcmtypes.goal_status_t._decode_one(buf)
-        self.size = struct.unpack(">i", buf.read(4))[0]
+        __goal_id_len = struct.unpack('>I', buf.read(4))[0]
+        self.goal_id = buf.read(__goal_id_len)[:-1].decode('utf-8', 'replace')
+        __text_len = struct.unpack('>I', buf.read(4))[0]
+        self.text = buf.read(__text_len)[:-1].decode('utf-8', 'replace')
         self.result = buf.read(self.size)
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if action_result_t in parents: return 0
-        newparents = parents + [action_result_t]
-        tmphash = (0x92a1d8420332de74+ lcmtypes.header_t._get_hash_recursive(newparents)+ lcmtypes.goal_status_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0x82f1625a172cd906) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

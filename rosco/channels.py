@@ -67,12 +67,10 @@ PING = ActionSpec("ping", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t, lcmtyp
                   server="diagnostics", clients=("rosco ping", "rosco demo"),
                   description="round trip to a live process")
 
-BENCH_NOOP = ActionSpec("bench_noop", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t,
-                        lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
+BENCH_NOOP = ActionSpec("bench_noop", lcmtypes.empty_t, lcmtypes.empty_t, lcmtypes.empty_t, server="rosco bench", clients=("rosco bench",),
                         description="no-op action of `rosco bench action-latency` (answered inline)")
 
-BENCH_NOOP_THREADED = ActionSpec("bench_noop_threaded", lcmtypes.ping_goal_t, lcmtypes.ping_feedback_t,
-                                 lcmtypes.ping_result_t, server="rosco bench", clients=("rosco bench",),
+BENCH_NOOP_THREADED = ActionSpec("bench_noop_threaded", lcmtypes.empty_t, lcmtypes.empty_t, lcmtypes.empty_t, server="rosco bench", clients=("rosco bench",),
                                  description="no-op action of `rosco bench action-latency` (on a worker thread)")
 
 SNAPSHOT = ActionSpec("camera/snapshot", lcmtypes.snapshot_goal_t, lcmtypes.empty_t,

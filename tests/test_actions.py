@@ -100,7 +100,7 @@ def test_a_cancel_that_arrives_before_its_goal_recalls_the_goal(processes, bus, 
     cancel.id = "early-cancelled-goal"
     bus.publish(PING.channel("cancel"), cancel)
     envelope = action_goal_t()
-    envelope.goal_id.id = "early-cancelled-goal"
+    envelope.goal_id = "early-cancelled-goal"
     envelope.goal = goal("late", hold_s=30).encode()
     envelope.size = len(envelope.goal)
     # The cancel must be processed first; a short settle on the server's status stream.

@@ -138,7 +138,7 @@ def test_every_subscribed_channel_survives_fuzzing(processes, target: Target):
             bus.publish_raw(name, data)
         # A well-formed envelope whose payload is not the action's goal is rejected, not fatal.
         bad_payload = action_goal_t()
-        bad_payload.goal_id.id, bad_payload.server_id = "bad-payload", client.live_server()
+        bad_payload.goal_id, bad_payload.server_id = "bad-payload", client.live_server()
         bad_payload.goal = b"\x00" * 12
         bad_payload.size = len(bad_payload.goal)
         bus.publish(target.action.channel("goal"), bad_payload)

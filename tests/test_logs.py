@@ -42,11 +42,11 @@ def sample_messages() -> dict[str, list[bytes]]:
     ping = lcmtypes.ping_goal_t()
     ping.payload, ping.hold_s = PING_PAYLOAD, 0.25
     goal = lcmtypes.action_goal_t()
-    goal.goal_id.id, goal.client_id = "goal-1", "test"
+    goal.goal_id, goal.client_id = "goal-1", "test"
     goal.goal = ping.encode()
     goal.size = len(goal.goal)
     bad_goal = lcmtypes.action_goal_t()
-    bad_goal.goal_id.id = "goal-garbage"
+    bad_goal.goal_id = "goal-garbage"
     bad_goal.goal = b"not a payload"
     bad_goal.size = len(bad_goal.goal)
     return {"process_status": [status.encode()],
@@ -116,7 +116,7 @@ def test_show_json_parses_and_filters(recorded_log: RecordedLog) -> None:
     arm = status["fields"]["processes"][0]
     assert (arm["name"], arm["state"], arm["pid"]) == ("arm", "running", 4242)
 
-    goals = {e["fields"]["goal_id"]["id"]: e["fields"] for e in by_channel["actions/ping/goal"]}
+    goals = {e["fields"]["goal_id"]: e["fields"] for e in by_channel["actions/ping/goal"]}
     assert goals["goal-1"]["goal"] == {"type": "lcmtypes.ping_goal_t",
                                       "fields": {"payload": PING_PAYLOAD, "hold_s": 0.25}}
     assert goals["goal-garbage"]["goal"] == "<undecodable, 13 bytes>"

@@ -148,13 +148,11 @@ class ActionClient:
             server_id = self.live_server() or ""
         stamp = self.clock.now_utime()
         envelope = action_goal_t()
-        envelope.header.utime = stamp
-        envelope.goal_id.id = f"{self.client_id}-{next(_ids)}"
-        envelope.goal_id.stamp = stamp
+        envelope.goal_stamp, envelope.goal_id = stamp, f"{self.client_id}-{next(_ids)}"
         envelope.client_id, envelope.server_id = self.client_id, server_id
         envelope.goal = goal.encode()
         envelope.size = len(envelope.goal)
-        handle = ClientGoalHandle(self, envelope.goal_id.id, stamp, server_id, envelope,
+        handle = ClientGoalHandle(self, envelope.goal_id, stamp, server_id, envelope,
                                   feedback_cb, done_cb)
         with self._lock:
             self._handles[handle.id] = handle
@@ -231,7 +229,7 @@ class ActionClient:
             handle.comm_state = C.ACTIVE if status == S.ACTIVE else C.PENDING
 
     def _on_feedback(self, msg: action_feedback_t) -> None:
-        handle = self._handles.get(msg.status.goal_id.id)
+        handle = self._handles.get(msg.goal_id)
         if handle is None or handle.server_id != msg.server_id or handle.is_done:
             return
         self._heard_from(msg.server_id)
@@ -246,7 +244,7 @@ class ActionClient:
 
     def _on_result(self, msg: action_result_t) -> None:
         with self._lock:
-            handle = self._handles.get(msg.status.goal_id.id)
+            handle = self._handles.get(msg.goal_id)
             if handle is None or handle.server_id != msg.server_id or handle.is_done:
                 return
             self._heard_from(msg.server_id)
@@ -256,8 +254,8 @@ class ActionClient:
                 handle.result = None
                 handle.text = f"result payload is not a valid {self.spec.result.__name__}: {exc}"
             else:
-                handle.text = msg.status.text
-            handle.status = GoalStatus.of(msg.status.status)
+                handle.text = msg.text
+            handle.status = GoalStatus.of(msg.status)
             handle.comm_state = C.DONE
             del self._handles[handle.id]
         self._complete(handle)

@@ -46,10 +46,9 @@ class InvalidTransition(RuntimeError):
 class ServerGoalHandle:
     """One goal as the server sees it."""
 
-    def __init__(self, server: "ActionServer", goal_id: goal_id_t, client_id: str, goal: Any) -> None:
+    def __init__(self, server: "ActionServer", goal_id: str, stamp: int, client_id: str, goal: Any) -> None:
         self._server = server
-        self.id: str = goal_id.id
-        self.stamp: int = goal_id.stamp
+        self.id, self.stamp = goal_id, stamp
         self.client_id = client_id
         self.goal = goal
         self.status = GoalStatus.PENDING
@@ -82,9 +81,8 @@ class ServerGoalHandle:
     def is_done(self) -> bool:
         return self.status.is_terminal
 
-    def status_msg(self, msg: goal_status_t | None = None) -> goal_status_t:
-        """This goal's status, filled into `msg` (e.g. an envelope's own) or a new one."""
-        msg = msg or goal_status_t()
+    def status_msg(self) -> goal_status_t:
+        msg = goal_status_t()
         msg.goal_id.id, msg.goal_id.stamp = self.id, self.stamp
         msg.status, msg.text = int(self.status), self.text
         return msg
@@ -163,11 +161,11 @@ class ActionServer:
     def _on_goal(self, msg: action_goal_t) -> None:
         if msg.server_id and msg.server_id != self.server_id:
             return  # addressed to another instance (e.g. the one before a respawn)
-        if not msg.goal_id.id:
+        if not msg.goal_id:
             self._warn.warn("noid", f"action '{self.spec.name}': dropped a goal without an id")
             return
         with self._lock:
-            if msg.goal_id.id in self._goals:
+            if msg.goal_id in self._goals:
                 return  # a client's resend of a goal we already have
             try:
                 goal = self.spec.goal.decode(bytes(msg.goal))
@@ -176,7 +174,7 @@ class ActionServer:
                 reason = f"goal payload is not a valid {self.spec.goal.__name__}: {exc}"
             else:
                 reason = self.validate(goal) if self.validate else None
-            handle = ServerGoalHandle(self, msg.goal_id, msg.client_id, goal)
+            handle = ServerGoalHandle(self, msg.goal_id, msg.goal_stamp, msg.client_id, goal)
             self._goals[handle.id] = handle
             if reason:
                 self._transition(handle, "reject", reason)
@@ -283,13 +281,18 @@ class ActionServer:
         self._seq += 1
         header.utime, header.seq = self.clock.now_utime(), self._seq
 
+    def _address(self, msg: action_feedback_t | action_result_t, handle: ServerGoalHandle) -> None:
+        """A feedback or result envelope's fields: this server, the goal and its status now."""
+        self._seq += 1
+        msg.utime, msg.seq, msg.server_id = self.clock.now_utime(), self._seq, self.server_id
+        msg.goal_stamp, msg.goal_id = handle.stamp, handle.id
+        msg.status, msg.text = int(handle.status), handle.text
+
     def _publish_result(self, handle: ServerGoalHandle, result: Any) -> None:
         if result is None:
             result = self.spec.result()
         msg = action_result_t()
-        self._fill_header(msg.header)
-        msg.server_id = self.server_id
-        handle.status_msg(msg.status)
+        self._address(msg, handle)
         msg.result = result.encode()
         msg.size = len(msg.result)
         # The result carries the final status; the status list shows it from the
@@ -299,9 +302,7 @@ class ActionServer:
     def _publish_feedback(self, handle: ServerGoalHandle, feedback: Any) -> None:
         msg = action_feedback_t()
         with self._lock:
-            self._fill_header(msg.header)
-            msg.server_id = self.server_id
-            handle.status_msg(msg.status)
+            self._address(msg, handle)
         msg.feedback = feedback.encode()
         msg.size = len(msg.feedback)
         self.bus.publish(self.spec.channel("feedback"), msg)

@@ -101,6 +101,13 @@ def test_light_switch_toggles_the_living_room_light():
     assert before is True and after is False, "the switch was swiped but the light did not change"
 
 
+def test_rocker_switch_presses_the_living_room_rocker_on():
+    done, truth, _ = run_launched("--deployment", "living_rocker", env={"ROSCO_START_POSE": "living_rocker"})
+    assert_succeeded(done, "rocker_switch")
+    rocker = truth.series("living_rocker")
+    assert rocker[0]["on"] is False and rocker[-1]["on"] is True, (rocker[0], rocker[-1])
+
+
 def test_open_drawer_opens_the_top_drawer():
     done, truth, took = run_launched("--deployment", "bedroom_drawers", env={"ROSCO_START_POSE": "bedroom_drawers"})
     assert_succeeded(done, "open_drawer")

@@ -84,6 +84,32 @@ def test_look_at_solves_from_a_head_resting_next_to_zero(resting_tilt):
     assert angles[1] > 0.3          # tilted down at a point below the camera
 
 
+def test_the_way_to_a_level_gripper_is_found_where_resolved_rate_steps_stall():
+    """Regression: velocity priority swiped every switch with the gripper 67 deg off level and
+    reported every waypoint skipped. From the untucked arm the level pose needs the forearm
+    turned over past the wrist's flex limit, where resolved-rate steps stall."""
+    from services.arm.cartesian import VP_ANGLE_TOLERANCE, VP_POSITION_TOLERANCE, tracks
+    from services.arm.kinematics import Kinematics, ArmIk
+    kin = Kinematics()
+    others = {**robot.TUCK_PRESETS["l_arm_tucked"], "torso_lift_joint": 0.2}
+    untucked = np.array([robot.TUCK_PRESETS["r_arm_untucked"][n] for n in robot.ARM_JOINTS["right"]])
+    ik = ArmIk(kin, "right", untucked)
+    level = pin.SE3(np.eye(3), np.array([0.47, -0.18, 1.21]))      # before the living-room switch
+    tolerance = (VP_POSITION_TOLERANCE, VP_ANGLE_TOLERANCE)
+    assert not tracks(ik, others, ik.tool_pose(others), level, 3.0, tolerance)
+    solution = ik.solve(others, level)
+    assert solution is not None
+    error = pin.log6(ik.tool_pose(others, solution).actInv(level)).vector
+    assert np.linalg.norm(error[:3]) < 0.001 and np.linalg.norm(error[3:]) < 0.01
+    for name, angle in zip(robot.ARM_JOINTS["right"], solution):
+        assert LIMITS[name].lower <= angle <= LIMITS[name].upper, name
+    # A small move from there is a straight line the steps follow.
+    ik.theta, ik.posture = solution.copy(), solution.copy()
+    nearby = pin.SE3(np.eye(3), np.array([0.55, -0.18, 1.15]))
+    assert tracks(ik, others, level, nearby, 1.5, tolerance)
+    assert ArmIk(kin, "right", untucked).solve(others, pin.SE3(np.eye(3), np.array([1.6, 0.0, 1.0]))) is None
+
+
 def test_a_second_goal_on_the_same_joints_takes_them_over():
     arbiter = JointArbiter()
     first = arbiter.claim("arm/joint_trajectory", {"l_elbow_flex_joint", "l_shoulder_pan_joint"})

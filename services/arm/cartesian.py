@@ -146,8 +146,28 @@ def validate_velocity_priority(service: "ArmService", goal: velocity_priority_go
     return None
 
 
+def tracks(ik: ArmIk, others: dict[str, float], start: pin.SE3, goal: pin.SE3, duration: float,
+           tolerance: tuple[float, float]) -> bool:
+    """Whether resolved-rate steps on the model carry the tool frame from start to goal along the
+    straight line in `duration` (to within tolerance), or stall on a joint limit."""
+    trial = ArmIk(ik.kin, ik.side, ik.theta, ik.posture)
+    a, b = transform(start), transform(goal)
+    dt = 1.0 / COMMAND_HZ
+    for k in range(1, int(math.ceil(duration / dt)) + 1):
+        u = min(1.0, k * dt / duration)
+        trial.step(others, se3(interpolate(a, b, u)), twist_between(a, b, duration) if u < 1 else np.zeros(6), dt)
+    error = pin.log6(trial.tool_pose(others).actInv(goal)).vector
+    return bool(np.linalg.norm(error[:3]) <= tolerance[0] and np.linalg.norm(error[3:]) <= tolerance[1])
+
+
 class _Schedule:
-    """One arm's waypoints in the goal frame, from where its tool frame starts."""
+    """One arm's waypoints in the goal frame, from where its tool frame starts.
+
+    The way to the first waypoint is a straight line when resolved-rate steps can follow it.
+    When they would stall on a joint limit (the arm has to turn over to get there), it is a
+    smooth move in joint space to a solution found by `ArmIk.solve`. From there the
+    waypoints are tracked in Cartesian space, with that solution as the posture.
+    """
 
     def __init__(self, side: str, ik: ArmIk, start: Transform, waypoints) -> None:
         self.side, self.ik = side, ik
@@ -155,6 +175,25 @@ class _Schedule:
         self.poses = [start] + [pose_transform(w.pose, side) for w in waypoints]
         self.reached = [False] * len(waypoints)
         self.error = (math.inf, math.inf)
+        self.approach: tuple[np.ndarray, np.ndarray] | None = None  # joint-space start and goal
+
+    def plan_approach(self, others: dict[str, float], base_from_frame: Transform,
+                      tolerance: tuple[float, float]) -> None:
+        start, first = (se3(base_from_frame * pose) for pose in self.poses[:2])
+        if tracks(self.ik, others, start, first, self.times[1], tolerance):
+            return
+        solution = self.ik.solve(others, first)
+        if solution is not None:
+            self.approach = (self.ik.theta.copy(), solution)
+            self.ik.posture = solution.copy()
+
+    def approach_setpoint(self, t: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Joint setpoint and velocity while the joint-space approach runs (smoothstep in time)."""
+        if self.approach is None or t >= self.times[1]:
+            return None
+        u = t / self.times[1]
+        begin, end = self.approach
+        return begin + (3 * u ** 2 - 2 * u ** 3) * (end - begin), (6 * u - 6 * u ** 2) / self.times[1] * (end - begin)
 
     @property
     def end(self) -> float:
@@ -209,7 +248,9 @@ def execute_velocity_priority(service: "ArmService", handle: "ServerGoalHandle")
         for entry in goal.arms:
             ik = ArmIk(service.kin, entry.arm, service.positions(ARM_JOINTS[entry.arm]))
             start = frame_from_base * transform(ik.tool_pose(others))
-            schedules.append(_Schedule(entry.arm, ik, start, entry.waypoints))
+            schedule = _Schedule(entry.arm, ik, start, entry.waypoints)
+            schedule.plan_approach(others, frame_from_base.inverse(), tolerance)
+            schedules.append(schedule)
         end = max(s.end for s in schedules)
         t = 0.0  # schedule time
         last = service.clock.now()
@@ -226,7 +267,11 @@ def execute_velocity_priority(service: "ArmService", handle: "ServerGoalHandle")
                 pose, twist, ahead = schedule.setpoint(t)
                 target = base_from_frame * pose
                 ik = schedule.ik
-                velocity = ik.step(others, se3(target), in_axes(base_from_frame, twist), dt)
+                approach = schedule.approach_setpoint(t)
+                if approach is not None:
+                    ik.theta, velocity = approach
+                else:
+                    velocity = ik.step(others, se3(target), in_axes(base_from_frame, twist), dt)
                 measured = service.positions(ik.joints)
                 ik.limit_lead(measured, LEAD_RAD)
                 tool = transform(ik.tool_pose(others, measured))

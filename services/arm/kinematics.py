@@ -12,10 +12,14 @@ from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
+from scipy.optimize import least_squares
 
 from sim_bridge.robot import ARM_JOINTS, PR2_URDF, JointLimits, joint_limits
 
 LIMIT_MARGIN_RAD = 0.01     # IK keeps this far inside the hard limits
+SOLVE_STARTS = 8            # ArmIk.solve: the setpoint, then random configurations (fixed seed)
+SOLVED_M, SOLVED_RAD = 0.001, 0.01
+ORIENTATION_WEIGHT_M = 0.2  # ArmIk.solve: metres of position error worth one radian of rotation
 
 
 @dataclass(frozen=True)
@@ -147,6 +151,34 @@ class ArmIk:
             velocity /= worst  # same direction, within every joint's velocity limit
         self.theta = np.clip(self.theta + velocity * dt, self._lower, self._upper)
         return velocity
+
+    def solve(self, others: Mapping[str, float], target: pin.SE3) -> np.ndarray | None:
+        """Joint angles within the limits that put the tool frame at `target`, nearest the setpoint.
+
+        Resolved-rate steps only go downhill: from the untucked arm, the gripper level at
+        shoulder height needs the forearm rolled by more than 2 rad past the wrist's flex
+        limit, and the steps stall at that limit 60-80 degrees off. This searches from several
+        starts (the setpoint first) with bounded least squares. None if no start gets there.
+        """
+        lower = np.where(np.isfinite(self._lower), self._lower, self.theta - np.pi)
+        upper = np.where(np.isfinite(self._upper), self._upper, self.theta + np.pi)
+
+        def residual(offset: np.ndarray) -> np.ndarray:
+            error = pin.log6(self.tool_pose(others, lower + offset).actInv(target)).vector
+            return np.concatenate([error[:3], ORIENTATION_WEIGHT_M * error[3:]])
+
+        # Offsets from the lower limits: least_squares sizes its first step from the start's norm.
+        rng = np.random.default_rng(0)
+        starts = [np.clip(self.theta, lower, upper)] + list(rng.uniform(lower, upper, (SOLVE_STARTS - 1, len(lower))))
+        solutions: list[np.ndarray] = []
+        for k, start in enumerate(starts):
+            theta = lower + least_squares(residual, start - lower, bounds=(0.0, upper - lower)).x
+            error = pin.log6(self.tool_pose(others, theta).actInv(target)).vector
+            if np.linalg.norm(error[:3]) <= SOLVED_M and np.linalg.norm(error[3:]) <= SOLVED_RAD:
+                solutions.append(theta)
+            if (k == 0 and solutions) or len(solutions) == 2:
+                break  # the setpoint's own basin, or the nearer of two others
+        return min(solutions, key=lambda theta: float(np.linalg.norm(theta - self.theta)), default=None)
 
     def limit_lead(self, measured: np.ndarray, lead: float) -> None:
         """Keeps the setpoint within `lead` rad of the measured joints."""

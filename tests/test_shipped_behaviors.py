@@ -108,6 +108,14 @@ def test_rocker_switch_presses_the_living_room_rocker_on():
     assert rocker[0]["on"] is False and rocker[-1]["on"] is True, (rocker[0], rocker[-1])
 
 
+def test_press_button_unlocks_the_closet_door():
+    done, truth, _ = run_launched("--deployment", "closet_button", env={"ROSCO_START_POSE": "closet_button"})
+    assert_succeeded(done, "press_button")
+    assert any(state["pressed"] for state in truth.series("closet_button")), "the button was never pressed"
+    door = truth.series("closet_door")
+    assert door[0]["locked"] is True and door[-1]["locked"] is False, (door[0], door[-1])
+
+
 def test_open_drawer_opens_the_top_drawer():
     done, truth, took = run_launched("--deployment", "bedroom_drawers", env={"ROSCO_START_POSE": "bedroom_drawers"})
     assert_succeeded(done, "open_drawer")

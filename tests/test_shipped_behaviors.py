@@ -116,6 +116,16 @@ def test_press_button_unlocks_the_closet_door():
     assert door[0]["locked"] is True and door[-1]["locked"] is False, (door[0], door[-1])
 
 
+def test_drop_in_trash_puts_the_held_object_in_the_bin():
+    done, truth, _ = run_launched("--deployment", "living_trash",
+                                  env={"ROSCO_START_POSE": "living_trash", "ROSCO_START_HOLDING": "right:pill_box"})
+    assert_succeeded(done, "drop_in_trash")
+    assert "pill_box" in [json.loads(m.held_json)["right"] for m in truth.messages], "it never held the box"
+    assert truth.series("living_trash")[0]["contents"] == []
+    assert truth.series("living_trash")[-1]["contents"] == ["pill_box"], truth.series("pill_box")[-1]
+    assert json.loads(truth.last.held_json)["right"] == ""
+
+
 def test_open_drawer_opens_the_top_drawer():
     done, truth, took = run_launched("--deployment", "bedroom_drawers", env={"ROSCO_START_POSE": "bedroom_drawers"})
     assert_succeeded(done, "open_drawer")

@@ -57,6 +57,7 @@ robot_start:
     kitchen_light: {xyz: [6.6, 2.9, 0.0], rpy_deg: [0, 0, 180]}
     closet_rocker: {xyz: [6.45, 2.6, 0.0], rpy_deg: [0, 0, 90]}
     closet_button: {xyz: [8.2, 2.7, 0.0], rpy_deg: [0, 0, 90]}
+    living_trash: {xyz: [3.7, 3.4, 0.0], rpy_deg: [0, 0, 0]}
     # The person's tag is low on the couch's arm: the head is turned down to it (head_deg: pan,
     # tilt; positive tilt looks down), as a user parking the robot would point it.
     person: {xyz: [2.3, 1.9, 0.0], rpy_deg: [0, 0, 180], head_deg: [-31, 26]}

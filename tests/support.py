@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -48,6 +49,13 @@ def _end_group(proc: subprocess.Popen) -> None:
         except ProcessLookupError:
             pass
         break
+
+
+def free_udpm_url() -> str:
+    """A udpm URL on a random port of this xdist worker's own range, so parallel runs never meet."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    index = int(worker[2:]) if worker[2:].isdigit() else 0
+    return f"udpm://239.255.76.67:{20000 + index * 10000 + random.randrange(10000)}?ttl=0"
 
 
 def wait_for(predicate, timeout: float, poll: float = 0.02) -> bool:

@@ -7,7 +7,6 @@ estimate"). Ground truth is read here, by the test, never by the service.
 from __future__ import annotations
 
 import math
-import os
 import random
 from dataclasses import dataclass, field
 from typing import Callable, Iterator
@@ -32,7 +31,7 @@ from services.base.planner import Costmap, Plan
 from services.robot_io import JointStates, arm_state
 from sim_bridge.base import STOP_DECEL_MPS2
 from sim_bridge.robot import ARM_JOINTS, TUCK_PRESETS
-from tests.support import Processes, wait_for
+from tests.support import Processes, free_udpm_url, wait_for
 
 RTF = "2"
 XY_TOLERANCE_M, YAW_TOLERANCE_DEG = 0.05, 3.0
@@ -114,16 +113,9 @@ class Robot:
         self.bus.publish("run_stop", msg)
 
 
-def _module_udpm_url() -> str:
-    """A port of this xdist worker's range (as tests/conftest.py picks them), for the whole module."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-    index = int(worker[2:]) if worker[2:].isdigit() else 0
-    return f"udpm://239.255.76.67:{20000 + index * 10000 + random.randrange(10000)}?ttl=0"
-
-
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
-    url = _module_udpm_url()
+    url = free_udpm_url()  # one port for the whole module
     env = {"LCM_DEFAULT_URL": url, "ROSCO_HOME": str(tmp_path_factory.mktemp("rosco_home"))}
     procs = Processes()
     try:

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import random
 import subprocess
 from dataclasses import dataclass
 from typing import Iterator
@@ -29,7 +27,7 @@ from services.arm.client import ArmClient
 from services.robot_state import RobotModel
 from sim_bridge import robot
 from sim_bridge.mechanisms.chest_of_drawers import FRONT_M
-from tests.support import Processes, wait_for
+from tests.support import Processes, free_udpm_url, wait_for
 
 CHEST, DRAWER = "bedroom_drawers", "top"
 # The right gripper pointing forward at shoulder height (the mirror of tests/test_arm_service.py's
@@ -113,16 +111,9 @@ class Robot:
                                 linear_speed=speed, timeout=90)
 
 
-def _module_udpm_url() -> str:
-    """A port of this xdist worker's range (as tests/conftest.py picks them), for the whole module."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-    index = int(worker[2:]) if worker[2:].isdigit() else 0
-    return f"udpm://239.255.76.67:{20000 + index * 10000 + random.randrange(10000)}?ttl=0"
-
-
 @pytest.fixture(scope="module")
 def pr2(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
-    url = _module_udpm_url()
+    url = free_udpm_url()  # one port for the whole module
     env = {"LCM_DEFAULT_URL": url, "ROSCO_HOME": str(tmp_path_factory.mktemp("rosco_home"))}
     procs = Processes()
     try:

@@ -33,10 +33,11 @@ from typing import Callable
 
 import numpy as np
 import pinocchio as pin
-from lcmtypes import (goal_id_t, ground_truth_t, joint_state_t, odometry_t, reset_robot_goal_t)
 
-from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
 from benchmarks import processes
+from lcmtypes import goal_id_t, ground_truth_t, joint_state_t, odometry_t, reset_robot_goal_t
+from pr2_description import ARM_JOINTS, TOOL_FRAMES, TUCK_PRESETS
+from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import JOINT_TRAJECTORY, NAVIGATE, RESET_ROBOT
 from rosco.clock import Clock
@@ -47,15 +48,14 @@ from services.base.client import BaseClient
 from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.planner import CIRCUMSCRIBED_RADIUS_M, Costmap
 from services.robot_state import RobotModel
-from sim_bridge import robot
 
 DEFAULT_N = 5
 RTF = "2"
-ARMS = robot.ARM_JOINTS["left"] + robot.ARM_JOINTS["right"]
-UNTUCKED = {**robot.TUCK_PRESETS["l_arm_untucked"], **robot.TUCK_PRESETS["r_arm_untucked"]}
+ARMS = ARM_JOINTS["left"] + ARM_JOINTS["right"]
+UNTUCKED = {**TUCK_PRESETS["l_arm_untucked"], **TUCK_PRESETS["r_arm_untucked"]}
 # The left gripper in front of the chest at shoulder height, room to move every way (as in
 # tests/test_arm_service.py): tool frame at (0.60, 0.28, 0.86) in base_footprint.
-READY_LEFT = dict(zip(robot.ARM_JOINTS["left"], (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)))
+READY_LEFT = dict(zip(ARM_JOINTS["left"], (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)))
 HALTED_RAD_S, MOVING_RAD_S = 0.01, 0.4
 HALTED_MPS, BASE_MOVING_MPS = 0.01, 0.3
 LINE_M, LINE_SPEED_MPS = 0.15, 0.1
@@ -127,7 +127,7 @@ class Rig:
         pin.framesForwardKinematics(self.model.model, self.model.data, self.model.q)
         data, model = self.model.data, self.model.model
         return Transform.from_matrix(data.oMf[model.getFrameId("base_footprint")].actInv(
-            data.oMf[model.getFrameId(robot.TOOL_FRAMES[side])]).homogeneous)
+            data.oMf[model.getFrameId(TOOL_FRAMES[side])]).homogeneous)
 
     def base_speed(self) -> float:
         return math.hypot(*self.odom[-1].linear_velocity[:2]) if self.odom else 0.0
@@ -212,7 +212,7 @@ def measure_lines(rig: Rig, n: int, rng: np.random.Generator, say: Callable[...,
     """(max distance from the line m, final distance from the goal m) of random 15 cm lines."""
     errors, misses = [], []
     for _ in range(n):
-        ready = rig.arm.move_joints([(2.0, {**robot.TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})], timeout=60)
+        ready = rig.arm.move_joints([(2.0, {**TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})], timeout=60)
         if ready.status is not GoalStatus.SUCCEEDED:
             raise RuntimeError(f"could not put the left arm at its ready pose: {ready.text}")
         rig.clock.sleep(0.3)                       # at rest: the line starts where the arm is

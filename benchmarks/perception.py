@@ -19,18 +19,25 @@ import threading
 import time
 
 import numpy as np
-from lcmtypes import (detect_face_goal_t, detect_tags_goal_t, ground_truth_t, joint_command_t,
-                      joint_state_t, rgbd_snapshot_goal_t, twist_t)
 
-from rosco.actions import ActionClient, GoalStatus
 from benchmarks import processes
+from lcmtypes import (
+    detect_face_goal_t,
+    detect_tags_goal_t,
+    ground_truth_t,
+    joint_command_t,
+    joint_state_t,
+    rgbd_snapshot_goal_t,
+    twist_t,
+)
+from pr2_description import HEAD_CAMERA_FRAME
+from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT
 from rosco.clock import Clock
 from rosco.frames import FrameError, Transform, TransformBuffer
 from services.perception import tag_frame
 from services.perception.cloud import decode_cloud
-from sim_bridge.robot import HEAD_CAMERA_FRAME
 
 # Living-room wall tags the robot can face from 1-2 m, and the side of their normal (degrees)
 # that keeps it clear of the room's corners.

@@ -20,6 +20,7 @@ import time
 import numpy as np
 import pybullet as p
 
+from pr2_description import joint_limits
 from rosco.bus import Bus
 from rosco.channels import PHYSICS_HZ
 from sim_bridge import robot
@@ -42,7 +43,7 @@ def _raw_rtf(sim_seconds: float) -> float:
                                   [start[0], start[1], 0.0], physicsClientId=client)
         p.changeConstraint(hold, maxForce=3000.0, physicsClientId=client)
         joints = [pr2.joint_index[n] for n in pr2.movable_joints]
-        limits = robot.joint_limits()
+        limits = joint_limits()
         p.setJointMotorControlArray(pr2.body_id, joints, p.POSITION_CONTROL, targetPositions=[0.0] * len(joints),
                                     forces=[limits[n].effort for n in pr2.movable_joints],
                                     physicsClientId=client)

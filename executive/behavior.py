@@ -10,7 +10,6 @@ act on; cycles are allowed (retries).
 from __future__ import annotations
 
 import difflib
-import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ import yaml
 
 from executive.blocks import BASE_OUTCOMES, Block, registry
 from executive.params import ParamError
+from pr2_description import link_names
 from rosco.errors import UserError
 from rosco.yamlfile import LineDict, load, yaml_problem
 
@@ -258,13 +258,9 @@ def _did_you_mean(word: str, options: Any) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
-ROBOT_URDF = Path(__file__).resolve().parents[1] / "sim_bridge" / "robot" / "pr2.urdf"
-
-
-@functools.cache
 def robot_frames() -> frozenset[str]:
-    """The robot's link names, from the URDF every process uses."""
-    return frozenset(re.findall(r'<link name="([^"]+)"', ROBOT_URDF.read_text()))
+    """The robot's link names, from the description every process uses."""
+    return link_names()
 
 
 def load_behavior(path: str | Path, loading: tuple[Path, ...] = ()) -> Behavior:

@@ -10,10 +10,9 @@ import threading
 from typing import Callable
 
 from lcmtypes import joint_state_t, run_stop_t
-
+from pr2_description import ARM_JOINTS, TUCK_PRESETS
 from rosco.bus import Bus
 from rosco.clock import Clock
-from sim_bridge.robot import ARM_JOINTS, TUCK_PRESETS
 
 # reference/pr2.md §5: the tuck action's classification thresholds (sum of |wrapped error|).
 TUCKED_WITHIN_RAD = 0.1

@@ -8,15 +8,14 @@ edges once a second, moving ones at PUBLISH_HZ of sim time.
 from __future__ import annotations
 
 import threading
-import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
-from lcmtypes import joint_state_t, odometry_t, transform_t
 
+import pr2_description
+from lcmtypes import joint_state_t, odometry_t, transform_t
 from rosco.frames import Transform, publish_transforms, transform_msg
 from rosco.process import ProcessContext
-from sim_bridge.robot import PR2_URDF
 
 PUBLISH_HZ = 50.0
 STATIC_PERIOD_S = 1.0
@@ -25,13 +24,11 @@ STATIC_PERIOD_S = 1.0
 class RobotModel:
     """Forward kinematics of the URDF: joint positions by name -> every link's pose."""
 
-    def __init__(self, urdf: str = str(PR2_URDF)) -> None:
-        self.model = pin.buildModelFromUrdf(urdf)
+    def __init__(self) -> None:
+        self.model = pr2_description.model()
         self.data = self.model.createData()
         self.q = pin.neutral(self.model)
-        root = ET.parse(urdf).getroot()
-        self.edges = [(j.find("parent").get("link"), j.find("child").get("link"), j.get("type") == "fixed")
-                      for j in root.findall("joint")]
+        self.edges = pr2_description.joint_tree()
         self._frame_id = {f.name: i for i, f in enumerate(self.model.frames)}
         self._slots = {self.model.names[j]: (self.model.joints[j].idx_q, self.model.joints[j].nq)
                        for j in range(1, self.model.njoints)}

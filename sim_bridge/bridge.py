@@ -20,24 +20,64 @@ from typing import Any, Callable
 
 import numpy as np
 import pybullet as p
-from lcmtypes import (accelerometer_t, compressed_image_t, gripper_command_t,
-                      gripper_state_t, ground_truth_t, header_t, joint_command_t, joint_state_t,
-                      laser_scan_t, mechanism_state_t, odometry_t, reset_robot_goal_t,
-                      reset_robot_result_t, run_stop_t, sim_clock_t, snapshot_goal_t,
-                      snapshot_result_t, tactile_t, twist_t)
 
+from lcmtypes import (
+    accelerometer_t,
+    compressed_image_t,
+    gripper_command_t,
+    gripper_state_t,
+    ground_truth_t,
+    header_t,
+    joint_command_t,
+    joint_state_t,
+    laser_scan_t,
+    mechanism_state_t,
+    odometry_t,
+    reset_robot_goal_t,
+    reset_robot_result_t,
+    run_stop_t,
+    sim_clock_t,
+    snapshot_goal_t,
+    snapshot_result_t,
+    tactile_t,
+    twist_t,
+)
+from pr2_description import (
+    ACCELEROMETER_FRAMES,
+    ARM_JOINTS,
+    BASE_LASER_FRAME,
+    FINGER_JOINTS,
+    FINGERTIP_LINKS,
+    HEAD_CAMERA_FRAME,
+    HEAD_JOINTS,
+    TOOL_FRAMES,
+    TORSO_JOINT,
+    TUCK_PRESETS,
+    fingertip_cells,
+    joint_limits,
+)
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
-from rosco.channels import (ACCEL_HZ, CLOCK_HZ, GRIPPER_STATE_HZ, GROUND_TRUTH_HZ,
-                            JOINT_STATES_HZ, LASER_HZ, ODOM_HZ, PHYSICS_HZ, RESET_ROBOT, SNAPSHOT,
-                            TACTILE_HZ)
+from rosco.channels import (
+    ACCEL_HZ,
+    CLOCK_HZ,
+    GRIPPER_STATE_HZ,
+    GROUND_TRUTH_HZ,
+    JOINT_STATES_HZ,
+    LASER_HZ,
+    ODOM_HZ,
+    PHYSICS_HZ,
+    RESET_ROBOT,
+    SNAPSHOT,
+    TACTILE_HZ,
+)
 from rosco.clock import SIM_CLOCK_CHANNEL, Clock
 from rosco.errors import UserError
+from rosco.images import encode_depth, encode_rgb
 from sim_bridge import camera, robot
 from sim_bridge.base import HolonomicBase, Pose2D
 from sim_bridge.grippers import Gripper, GripperLinks
-from sim_bridge.laser import (BEAMS, RANGE_MAX_M, RANGE_MIN_M, ROBOT_COLLISION_GROUP,
-                              BaseLaser)
+from sim_bridge.laser import BEAMS, RANGE_MAX_M, RANGE_MIN_M, ROBOT_COLLISION_GROUP, BaseLaser
 from sim_bridge.servos import JointServos, ServoJoint
 from sim_bridge.world import Home, start_pose
 
@@ -124,25 +164,25 @@ class SimBridge:
         c, body = self.client, self.pr2.body_id
         for link in [-1, *self.pr2.link_index.values()]:
             p.setCollisionFilterGroupMask(body, link, ROBOT_COLLISION_GROUP, 0xFFFF, physicsClientId=c)
-        limits = robot.joint_limits()
-        names = [n for side in SIDES for n in robot.ARM_JOINTS[side]] + [robot.TORSO_JOINT, *robot.HEAD_JOINTS]
+        limits = joint_limits()
+        names = [n for side in SIDES for n in ARM_JOINTS[side]] + [TORSO_JOINT, *HEAD_JOINTS]
         servo_joints = [ServoJoint(n, self.pr2.joint_index[n], limits[n].lower, limits[n].upper,
                                    limits[n].velocity, limits[n].effort, limits[n].continuous) for n in names]
         for side in SIDES:
-            for name, value in robot.TUCK_PRESETS[f"{side[0]}_arm_tucked"].items():
+            for name, value in TUCK_PRESETS[f"{side[0]}_arm_tucked"].items():
                 p.resetJointState(body, self.pr2.joint_index[name], value, physicsClientId=c)
         counterbalanced = [self.pr2.link_index[name] for name in COUNTERBALANCED_LINKS]
         self.servos = JointServos(c, body, servo_joints, counterbalanced)
         self.grippers: dict[str, Gripper] = {}
         for side in SIDES:
-            tips = tuple(self.pr2.link_index[n] for n in robot.FINGERTIP_LINKS[side])
+            tips = tuple(self.pr2.link_index[n] for n in FINGERTIP_LINKS[side])
             for tip in tips:
                 p.changeDynamics(body, tip, lateralFriction=FINGERTIP_FRICTION, physicsClientId=c)
-            links = GripperLinks(side, tuple(self.pr2.joint_index[n] for n in robot.FINGER_JOINTS[side]),
-                                 tips, self.pr2.link_index[robot.ACCELEROMETER_FRAMES[side]])
-            cells = tuple(robot.fingertip_cells(n)[0] for n in robot.FINGERTIP_LINKS[side])
+            links = GripperLinks(side, tuple(self.pr2.joint_index[n] for n in FINGER_JOINTS[side]),
+                                 tips, self.pr2.link_index[ACCELEROMETER_FRAMES[side]])
+            cells = tuple(fingertip_cells(n)[0] for n in FINGERTIP_LINKS[side])
             self.grippers[side] = Gripper(c, body, links, cells, self.rng)
-        self.laser = BaseLaser(c, body, self.pr2.link_index[robot.BASE_LASER_FRAME], self.rng)
+        self.laser = BaseLaser(c, body, self.pr2.link_index[BASE_LASER_FRAME], self.rng)
         self._state_joints = [n for n in self.pr2.movable_joints]
         self._state_indices = [self.pr2.joint_index[n] for n in self._state_joints]
 
@@ -156,9 +196,9 @@ class SimBridge:
         if "head_deg" not in spec:
             return
         angles = [math.radians(float(v)) for v in spec["head_deg"]]
-        for joint, value in zip(robot.HEAD_JOINTS, angles, strict=True):
+        for joint, value in zip(HEAD_JOINTS, angles, strict=True):
             p.resetJointState(self.pr2.body_id, self.pr2.joint_index[joint], value, physicsClientId=self.client)
-        self.servos.command(list(robot.HEAD_JOINTS), angles, [0.0, 0.0], [0.0, 0.0])
+        self.servos.command(list(HEAD_JOINTS), angles, [0.0, 0.0], [0.0, 0.0])
 
     def _start_holding(self, spec: str | None) -> dict[str, str]:
         """"side:object" (e.g. right:pill_box): that arm starts untucked with the home's graspable
@@ -174,11 +214,11 @@ class SimBridge:
             raise UserError(f"--start-holding {spec!r}: home '{self.home.name}' has no graspable object "
                             f"'{name}'; it has: {', '.join(sorted(objects)) or 'none'}")
         c, body = self.client, self.pr2.body_id
-        carry = robot.TUCK_PRESETS[f"{side[0]}_arm_untucked"]
+        carry = TUCK_PRESETS[f"{side[0]}_arm_untucked"]
         for joint, value in carry.items():
             p.resetJointState(body, self.pr2.joint_index[joint], value, physicsClientId=c)
         self.servos.command(list(carry), list(carry.values()), [0.0] * len(carry), [0.0] * len(carry))
-        self.grippers[side].hand_over(objects[name], self.pr2.link_index[robot.TOOL_FRAMES[side]], 0.0)
+        self.grippers[side].hand_over(objects[name], self.pr2.link_index[TOOL_FRAMES[side]], 0.0)
         return {side: name}
 
     def random_start(self, room: str, seed: int) -> Pose2D:
@@ -364,7 +404,7 @@ class SimBridge:
                 bus.publish(f"gripper/{side}/tactile", self.tactile(side))
             if due["accel"]:
                 msg = accelerometer_t()
-                msg.header = self._header(robot.ACCELEROMETER_FRAMES[side])
+                msg.header = self._header(ACCELEROMETER_FRAMES[side])
                 msg.side, msg.linear_acceleration = side, gripper.measured_acceleration().tolist()
                 bus.publish(f"gripper/{side}/accel", msg)
             if due["gripper_state"]:
@@ -402,7 +442,7 @@ class SimBridge:
 
     def laser_scan(self) -> laser_scan_t:
         msg = laser_scan_t()
-        msg.header = self._header(robot.BASE_LASER_FRAME)
+        msg.header = self._header(BASE_LASER_FRAME)
         msg.angle_min, msg.angle_max = float(self.laser.angles[0]), float(self.laser.angles[-1])
         msg.angle_increment, msg.time_increment = self.laser.increment, 0.0
         msg.scan_time, msg.range_min, msg.range_max = 1.0 / LASER_HZ, RANGE_MIN_M, RANGE_MAX_M
@@ -437,7 +477,7 @@ class SimBridge:
     def snapshot(self, camera_name: str, with_depth: bool) -> snapshot_result_t:
         """Renders the head camera; the camera pose is given in base_footprint, as tf would."""
         model = camera.HEAD_RGBD if camera_name == "head_rgbd" else camera.HEAD_HIRES
-        optical = self.pr2.link_index[robot.HEAD_CAMERA_FRAME]
+        optical = self.pr2.link_index[HEAD_CAMERA_FRAME]
         state = p.getLinkState(self.pr2.body_id, optical, computeForwardKinematics=1, physicsClientId=self.client)
         xyz, quat = state[4], state[5]
         rendered = camera.render(self.client, model, xyz, quat, camera.lighting_at(self.home, xyz, self.lighting), with_depth)
@@ -445,10 +485,10 @@ class SimBridge:
         inv_xyz, inv_quat = p.invertTransform(base_xyz, base_quat)
         rel_xyz, rel_quat = p.multiplyTransforms(inv_xyz, inv_quat, xyz, quat)
         result = snapshot_result_t()
-        result.rgb = self._image(model, "jpeg", camera.encode_rgb(rendered.rgb), rel_xyz, rel_quat)
+        result.rgb = self._image(model, "jpeg", encode_rgb(rendered.rgb), rel_xyz, rel_quat)
         result.has_depth = with_depth and rendered.depth_m is not None
         if result.has_depth:
-            result.depth = self._image(model, "png16_mm", camera.encode_depth(rendered.depth_m), rel_xyz, rel_quat)
+            result.depth = self._image(model, "png16_mm", encode_depth(rendered.depth_m), rel_xyz, rel_quat)
         return result
 
     def _image(self, model: Any, fmt: str, data: bytes, xyz: tuple, quat: tuple) -> compressed_image_t:

@@ -1,8 +1,9 @@
-"""The head cameras: exact pinhole rendering with TinyRenderer, room lighting, compression.
+"""The head cameras: exact pinhole rendering with TinyRenderer and room lighting.
 
 Images are rendered from an optical frame (z forward, x right, y down, as ROS cameras) with a
 projection built from the intrinsics, so a world point lands on the pixel K predicts and a
-perception service can use `camera_info` as it would a real calibration. What a camera sees
+perception service can use `camera_info` as it would a real calibration. The compression is
+rosco.images', the same codecs every reader of a camera uses. What a camera sees
 depends on its room's light (the light switches change the images) and on a per-run lighting
 variation.
 """
@@ -12,7 +13,6 @@ import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
-import cv2
 import numpy as np
 import pybullet as p
 
@@ -170,46 +170,6 @@ def render(client: int, model: CameraModel,
         depth = (f * n / (f - (f - n) * buffer.astype(np.float64))).astype(np.float32)
         depth[empty] = 0.0
     return Rendered(rgb, depth)
-
-
-# -- compression --------------------------------------------------------------------------
-
-def encode_rgb(rgb: np.ndarray, quality: int = 85) -> bytes:
-    """JPEG bytes of an RGB image."""
-    ok, data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise ValueError("cannot encode the image as JPEG")
-    return data.tobytes()
-
-
-def decode_rgb(data: bytes) -> np.ndarray:
-    """An RGB uint8 image from JPEG (or PNG) bytes."""
-    bgr = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise ValueError("not a decodable image")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-
-
-def encode_depth(depth_m: np.ndarray, png_level: int = 3) -> bytes:
-    """16-bit PNG of depth in millimetres (ROS's 16UC1 convention): 0 = no reading.
-
-    zlib level 3 is the knee here: 640x480 home views take 8-14 ms and 33-56 KiB (a wide view at
-    level 1: 6 ms, 65 KiB; level 6: 20 ms, 43 KiB).
-    """
-    depth = np.nan_to_num(np.asarray(depth_m, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
-    mm = np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16)
-    ok, data = cv2.imencode(".png", mm, [cv2.IMWRITE_PNG_COMPRESSION, png_level])
-    if not ok:
-        raise ValueError("cannot encode the depth image as PNG")
-    return data.tobytes()
-
-
-def decode_depth(data: bytes) -> np.ndarray:
-    """Depth in metres (float32, 0 = no reading) from a 16-bit millimetre PNG."""
-    mm = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
-    if mm is None or mm.dtype != np.uint16 or mm.ndim != 2:
-        raise ValueError("not a 16-bit single-channel PNG")
-    return mm.astype(np.float32) / 1000.0
 
 
 def camera_info(model: CameraModel) -> lcmtypes.camera_info_t:

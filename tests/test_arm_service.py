@@ -17,8 +17,9 @@ from typing import Iterator
 import numpy as np
 import pinocchio as pin
 import pytest
-from lcmtypes import joint_state_t, run_stop_t, tf_t
 
+from lcmtypes import joint_state_t, run_stop_t, tf_t
+from pr2_description import ARM_JOINTS, HEAD_CAMERA_FRAME, TOOL_FRAMES, TUCK_PRESETS, joint_limits
 from rosco.actions import GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
@@ -29,12 +30,11 @@ from services.arm.trajectory import GoalError, key_frame_matrix, spline_path, ve
 from services.arm.tuck import plan
 from services.robot_io import arm_state
 from services.robot_state import RobotModel
-from sim_bridge import robot
 from tests.support import Processes, wait_for
 
-LEFT, RIGHT = robot.ARM_JOINTS["left"], robot.ARM_JOINTS["right"]
-LIMITS = robot.joint_limits()
-UNTUCKED = {**robot.TUCK_PRESETS["l_arm_untucked"], **robot.TUCK_PRESETS["r_arm_untucked"]}
+LEFT, RIGHT = ARM_JOINTS["left"], ARM_JOINTS["right"]
+LIMITS = joint_limits()
+UNTUCKED = {**TUCK_PRESETS["l_arm_untucked"], **TUCK_PRESETS["r_arm_untucked"]}
 # The left gripper in front of the chest at shoulder height, pointing forward, with room to
 # move in every direction: tool frame at (0.60, 0.28, 0.86) in base_footprint (torso down).
 READY_LEFT = dict(zip(LEFT, (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)))
@@ -89,10 +89,10 @@ def test_the_way_to_a_level_gripper_is_found_where_resolved_rate_steps_stall():
     reported every waypoint skipped. From the untucked arm the level pose needs the forearm
     turned over past the wrist's flex limit, where resolved-rate steps stall."""
     from services.arm.cartesian import VP_ANGLE_TOLERANCE, VP_POSITION_TOLERANCE, tracks
-    from services.arm.kinematics import Kinematics, ArmIk
+    from services.arm.kinematics import ArmIk, Kinematics
     kin = Kinematics()
-    others = {**robot.TUCK_PRESETS["l_arm_tucked"], "torso_lift_joint": 0.2}
-    untucked = np.array([robot.TUCK_PRESETS["r_arm_untucked"][n] for n in robot.ARM_JOINTS["right"]])
+    others = {**TUCK_PRESETS["l_arm_tucked"], "torso_lift_joint": 0.2}
+    untucked = np.array([TUCK_PRESETS["r_arm_untucked"][n] for n in ARM_JOINTS["right"]])
     ik = ArmIk(kin, "right", untucked)
     level = pin.SE3(np.eye(3), np.array([0.47, -0.18, 1.21]))      # before the living-room switch
     tolerance = (VP_POSITION_TOLERANCE, VP_ANGLE_TOLERANCE)
@@ -101,7 +101,7 @@ def test_the_way_to_a_level_gripper_is_found_where_resolved_rate_steps_stall():
     assert solution is not None
     error = pin.log6(ik.tool_pose(others, solution).actInv(level)).vector
     assert np.linalg.norm(error[:3]) < 0.001 and np.linalg.norm(error[3:]) < 0.01
-    for name, angle in zip(robot.ARM_JOINTS["right"], solution):
+    for name, angle in zip(ARM_JOINTS["right"], solution):
         assert LIMITS[name].lower <= angle <= LIMITS[name].upper, name
     # A small move from there is a straight line the steps follow.
     ik.theta, ik.posture = solution.copy(), solution.copy()
@@ -149,14 +149,14 @@ class Robot:
         return Transform.from_matrix(placement.homogeneous)
 
     def tool(self, side: str = "left", frame: str = "base_footprint") -> Transform:
-        return self.pose(robot.TOOL_FRAMES[side], frame)
+        return self.pose(TOOL_FRAMES[side], frame)
 
     def tool_track(self, t0: float, t1: float, side: str = "left",
                    frame: str = "base_footprint") -> tuple[np.ndarray, np.ndarray]:
         """(stamps, tool frame positions) over [t0, t1] from tf's history, at the stamps
         robot_state published (between two of them tf interpolates each link on its own,
         which is not where the arm was)."""
-        tool = robot.TOOL_FRAMES[side]
+        tool = TOOL_FRAMES[side]
         assert wait_for(lambda: self.tf_stamps and self.tf_stamps[-1] >= t1, 10), f"no {tool} on tf at {t1:.2f}"
         stamps = np.array([t for t in self.tf_stamps if t0 <= t <= t1])
         return stamps, np.array([self.tf.lookup(frame, tool, t).translation for t in stamps])
@@ -277,7 +277,7 @@ def test_tuck_and_untuck_from_arbitrary_poses(pr2):
 
 
 def test_position_priority_moves_in_a_straight_line(pr2):
-    pr2.go({**robot.TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
+    pr2.go({**TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
     # In base_footprint to an absolute goal (keeping the orientation), then 12 cm along the
     # gripper's own x axis (a relative move in the gripper frame).
     for frame, relative in (("base_footprint", False), ("l_gripper_tool_frame", True)):
@@ -305,7 +305,7 @@ def test_position_priority_moves_in_a_straight_line(pr2):
 
 
 def test_velocity_priority_follows_a_waypoint_schedule(pr2):
-    pr2.go({**robot.TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
+    pr2.go({**TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
     tool = pr2.tool("left", "torso_lift_link")
     offsets = [(0.05, 0.0, 0.0), (0.05, -0.06, 0.0), (0.0, -0.06, 0.05), (0.0, 0.0, 0.0)]
     points = [tool.translation + np.array(o) for o in offsets]
@@ -408,7 +408,7 @@ def test_spine_head_and_look_at(pr2):
     look = pr2.arm.look_at("base_footprint", (1.5, -0.5, 0.4), timeout=30)
     assert look.status is GoalStatus.SUCCEEDED, look.text
     assert look.result.pointing_error < math.radians(2.0)
-    camera = pr2.pose(robot.HEAD_CAMERA_FRAME)
+    camera = pr2.pose(HEAD_CAMERA_FRAME)
     to_target = np.array([1.5, -0.5, 0.4]) - camera.translation
     axis = camera.rotation.apply([0.0, 0.0, 1.0])
     assert math.degrees(math.acos(axis @ to_target / np.linalg.norm(to_target))) < 2.0
@@ -417,7 +417,7 @@ def test_spine_head_and_look_at(pr2):
 
 
 def test_safe_move_goes_around_a_box_and_refuses_collisions(pr2):
-    pr2.go({**robot.TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
+    pr2.go({**TUCK_PRESETS["r_arm_untucked"], **READY_LEFT})
     target = {**READY_LEFT, "l_shoulder_pan_joint": 0.9}
     # Swinging the pan from 0.11 to 0.9 sweeps the gripper through (0.52, 0.52, 0.86) at pan 0.5.
     in_the_way = ("base_footprint", (0.52, 0.52, 0.86), (0, 0, 0, 1), (0.1, 0.1, 0.15))

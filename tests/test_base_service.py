@@ -13,9 +13,18 @@ from typing import Callable, Iterator
 
 import numpy as np
 import pytest
-from lcmtypes import (base_pose_t, goal_id_t, ground_truth_t, joint_command_t, laser_scan_t, odometry_t,
-                      reset_robot_goal_t, run_stop_t)
 
+from lcmtypes import (
+    base_pose_t,
+    goal_id_t,
+    ground_truth_t,
+    joint_command_t,
+    laser_scan_t,
+    odometry_t,
+    reset_robot_goal_t,
+    run_stop_t,
+)
+from pr2_description import ARM_JOINTS, TUCK_PRESETS
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import NAVIGATE, NAVIGATE_REFINED, RESET_ROBOT
@@ -30,7 +39,6 @@ from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.planner import Costmap, Plan
 from services.robot_io import JointStates, arm_state
 from sim_bridge.base import STOP_DECEL_MPS2
-from sim_bridge.robot import ARM_JOINTS, TUCK_PRESETS
 from tests.support import Processes, free_udpm_url, wait_for
 
 RTF = "2"
@@ -355,8 +363,8 @@ def test_a_goal_sent_as_the_set_comes_up_waits_for_the_first_scan_match():
 
 
 def test_the_base_starts_where_ROSCO_START_POSE_parks_the_robot():
-    from services.base.__main__ import named_start_pose
     from rosco.errors import UserError
+    from services.base.__main__ import named_start_pose
 
     assert named_start_pose("default", "bedroom_drawers") == (2.5, 6.2, 90.0)
     assert named_start_pose("default", "1.5,2,-90") == (1.5, 2.0, -90.0)

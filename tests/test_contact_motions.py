@@ -17,22 +17,22 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 import pytest
-from lcmtypes import ground_truth_t, gripper_command_t, gripper_state_t, joint_state_t
 
+from lcmtypes import gripper_command_t, gripper_state_t, ground_truth_t, joint_state_t
+from pr2_description import ARM_JOINTS, TOOL_FRAMES
 from rosco.actions import GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
 from rosco.frames import Transform
 from services.arm.client import ArmClient
 from services.robot_state import RobotModel
-from sim_bridge import robot
 from sim_bridge.mechanisms.chest_of_drawers import FRONT_M
 from tests.support import Processes, free_udpm_url, wait_for
 
 CHEST, DRAWER = "bedroom_drawers", "top"
 # The right gripper pointing forward at shoulder height (the mirror of tests/test_arm_service.py's
 # READY_LEFT), and rolled a quarter turn so its fingers close above and below a horizontal bar.
-READY_RIGHT = dict(zip(robot.ARM_JOINTS["right"], (-0.11, 0.72, 0.25, -1.99, -2.62, -1.21, 0.0)))
+READY_RIGHT = dict(zip(ARM_JOINTS["right"], (-0.11, 0.72, 0.25, -1.99, -2.62, -1.21, 0.0)))
 FINGERS_VERTICAL = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))    # roll -90 deg in base_footprint
 PULL_M = 0.15
 # Let go and back off this far: the bar (7 mm radius) clear of the fingertips (the arm reaches
@@ -91,7 +91,7 @@ class Robot:
         model.set_positions(list(self.states[-1].name), list(self.states[-1].position))
         pin.framesForwardKinematics(model.model, model.data, model.q)
         placement = model.data.oMf[model.model.getFrameId("base_footprint")].actInv(
-            model.data.oMf[model.model.getFrameId(robot.TOOL_FRAMES["right"])])
+            model.data.oMf[model.model.getFrameId(TOOL_FRAMES["right"])])
         return placement.translation.copy()
 
     def grip(self, gap: float, effort: float = 60.0) -> None:

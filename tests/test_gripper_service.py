@@ -17,19 +17,31 @@ import numpy as np
 import pybullet as p
 import pytest
 import yaml
-from lcmtypes import gripper_event_t, gripper_signals_t, joint_command_t, joint_state_t, run_stop_t
 
+from lcmtypes import gripper_event_t, gripper_signals_t, joint_command_t, joint_state_t, run_stop_t
+from pr2_description import ARM_JOINTS, TOOL_FRAMES, TUCK_PRESETS
 from rosco.actions import GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
 from services.gripper.client import Gripper
-from services.gripper.detect import (BUMP, CONTACT, DEFAULT_BUMP_MPS2, DEFAULT_CONTACT_N, DEFAULT_SLIP,
-                                     FINGERS, SLIP, BumpDetector, EdgeTrigger, Reading, TactileDetector)
+from services.gripper.detect import (
+    BUMP,
+    CONTACT,
+    DEFAULT_BUMP_MPS2,
+    DEFAULT_CONTACT_N,
+    DEFAULT_SLIP,
+    FINGERS,
+    SLIP,
+    BumpDetector,
+    EdgeTrigger,
+    Reading,
+    TactileDetector,
+)
 from sim_bridge import robot
 from tests.support import wait_for
 
 SIDE = "right"
-ARM = robot.ARM_JOINTS[SIDE]
+ARM = ARM_JOINTS[SIDE]
 REACH = [-0.3, 0.5, 0.0, -0.3, 0.0, -0.2, 0.0]   # hand forward at 0.54 m, level, gap axis horizontal
 ABOVE = [-0.3, 0.2, 0.0, -0.3, 0.0, -0.2, 0.0]   # the same arm 0.27 m higher: approach from above
 ROBOT_AT = (2.5, 2.0)
@@ -61,9 +73,9 @@ def hand_at_reach() -> Hand:
     client = p.connect(p.DIRECT)
     try:
         pr2 = robot.load_pr2(client, (*ROBOT_AT, 0.0), 0.0, fixed_base=True)
-        pr2.reset_joints(robot.TUCK_PRESETS["l_arm_tucked"])
+        pr2.reset_joints(TUCK_PRESETS["l_arm_tucked"])
         pr2.reset_joints(dict(zip(ARM, REACH)))
-        xyz, quat = p.getLinkState(pr2.body_id, pr2.link_index[robot.TOOL_FRAMES[SIDE]],
+        xyz, quat = p.getLinkState(pr2.body_id, pr2.link_index[TOOL_FRAMES[SIDE]],
                                    physicsClientId=client)[4:6]
         rotation = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
     finally:

@@ -13,20 +13,19 @@ from typing import Iterator
 import cv2
 import numpy as np
 import pytest
-from lcmtypes import detect_tags_goal_t, tag_detections_t
 
-from benchmarks.perception import (Scene, detect_face, detect_tags, rotation_error_deg, snapshot,
-                                   true_face_xyz)
+from benchmarks.perception import Scene, detect_face, detect_tags, rotation_error_deg, snapshot, true_face_xyz
+from lcmtypes import detect_tags_goal_t, tag_detections_t
+from pr2_description import HEAD_CAMERA_FRAME
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.cli import main as rosco
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, subscribed_by
+from rosco.cli import main as rosco
 from rosco.clock import Clock
 from rosco.frames import Transform
 from services.perception.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from services.perception.cloud import decode_cloud
 from services.perception.service import TAGS_CHANNEL
-from sim_bridge.robot import HEAD_CAMERA_FRAME
 from tests.support import Processes, wait_for
 
 WALL_TAG = 1                      # the living-room light's tag, on the wall x = 5 facing -x

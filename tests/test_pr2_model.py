@@ -9,7 +9,7 @@ import pinocchio
 import pybullet as p
 import pytest
 
-from sim_bridge.robot import (
+from pr2_description import (
     ARM_JOINTS,
     BASE_LASER_FRAME,
     FINGER_JOINTS,
@@ -24,11 +24,10 @@ from sim_bridge.robot import (
     TOOL_FRAMES,
     TORSO_JOINT,
     TUCK_PRESETS,
-    PR2Body,
     fingertip_cells,
     joint_limits,
-    load_pr2,
 )
+from sim_bridge.robot import PR2Body, load_pr2
 
 FK_FRAMES = [TOOL_FRAMES["left"], TOOL_FRAMES["right"], HEAD_CAMERA_FRAME]
 GRAVITY = 9.81

@@ -12,16 +12,24 @@ import cv2
 import numpy as np
 import pybullet as p
 import pytest
-from lcmtypes import ground_truth_t, joint_state_t, reset_robot_goal_t, snapshot_goal_t
 
+from lcmtypes import ground_truth_t, joint_state_t, reset_robot_goal_t, snapshot_goal_t
+from pr2_description import (
+    BASE_LASER_FRAME,
+    FINGERTIP_PAD_CELLS,
+    HEAD_JOINTS,
+    TOOL_FRAMES,
+    TORSO_JOINT,
+    TUCK_PRESETS,
+    joint_limits,
+)
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import JOINT_STATES_HZ, RESET_ROBOT, SNAPSHOT
 from rosco.clock import Clock
-from sim_bridge import robot
-from sim_bridge.bridge import SimBridge
 from rosco.errors import UserError
 from sim_bridge.base import WATCHDOG_S, Pose2D
+from sim_bridge.bridge import SimBridge
 from sim_bridge.laser import RANGE_MIN_M
 from tests.support import wait_for
 
@@ -67,13 +75,13 @@ def test_odometry_drifts_like_wheels_but_stays_close(bridge):
 
 
 def test_arm_servo_reaches_its_targets_within_effort_limits(bridge):
-    untucked = robot.TUCK_PRESETS["l_arm_untucked"]
+    untucked = TUCK_PRESETS["l_arm_untucked"]
     bridge.servos.command(list(untucked), list(untucked.values()), [0.0] * 7, [0.0] * 7)
     run_for(bridge, 3.0)
     q = bridge.servos.positions()
     errors = [abs(q[bridge.servos.by_name[n]] - v) for n, v in untucked.items()]
     assert max(errors) < math.radians(1.0)
-    limits = robot.joint_limits()
+    limits = joint_limits()
     msg = bridge.joint_states()
     for name, effort in zip(msg.name, msg.effort):
         if name in limits:
@@ -81,7 +89,7 @@ def test_arm_servo_reaches_its_targets_within_effort_limits(bridge):
 
 
 def test_run_stop_halts_every_joint_and_the_base_within_one_tick(bridge):
-    tucked = robot.TUCK_PRESETS["l_arm_tucked"]
+    tucked = TUCK_PRESETS["l_arm_tucked"]
     bridge.servos.command(list(tucked), list(tucked.values()), [0.0] * 7, [0.0] * 7)
     run_for(bridge, 0.3, lambda: bridge.base.command(0.0, 0.2, 0.0, bridge.sim_time))
     assert np.linalg.norm(bridge.base.velocity) > 0.1
@@ -111,7 +119,7 @@ def _joint_command(names, positions):
 
 
 def _box_between_fingers(sim: SimBridge, side: str, width: float) -> int:
-    tool = sim.pr2.link_index[robot.TOOL_FRAMES[side]]
+    tool = sim.pr2.link_index[TOOL_FRAMES[side]]
     xyz, quat = p.getLinkState(sim.pr2.body_id, tool, physicsClientId=sim.client)[4:6]
     half = [0.03, width / 2, 0.03]
     shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=sim.client)
@@ -122,7 +130,7 @@ def _box_between_fingers(sim: SimBridge, side: str, width: float) -> int:
 
 
 def test_gripper_closes_on_an_object_feels_it_and_carries_it(bridge):
-    untucked = robot.TUCK_PRESETS["r_arm_untucked"]
+    untucked = TUCK_PRESETS["r_arm_untucked"]
     bridge.servos.command(list(untucked), list(untucked.values()), [0.0] * 7, [0.0] * 7)
     gripper = bridge.grippers["right"]
     gripper.command(0.09, 50.0)
@@ -134,7 +142,7 @@ def test_gripper_closes_on_an_object_feels_it_and_carries_it(bridge):
     assert gripper.gap() == pytest.approx(0.05, abs=0.006)
     assert gripper.stalled
     left_tip, right_tip = gripper.pressures()
-    pad = list(robot.FINGERTIP_PAD_CELLS)
+    pad = list(FINGERTIP_PAD_CELLS)
     assert left_tip[pad].sum() > baseline[pad].sum() + 5.0
     assert right_tip[pad].sum() > 5.0
     assert gripper.held_body(bridge.home.graspable) == "test_box"
@@ -169,7 +177,7 @@ def test_accelerometer_reads_gravity_at_rest_and_feels_a_bump(bridge):
 
 
 def test_laser_measures_the_distance_to_a_wall(bridge):
-    laser_link = bridge.pr2.link_index[robot.BASE_LASER_FRAME]
+    laser_link = bridge.pr2.link_index[BASE_LASER_FRAME]
     origin, quat = p.getLinkState(bridge.pr2.body_id, laser_link, physicsClientId=bridge.client)[4:6]
     yaw = p.getEulerFromQuaternion(quat)[2]
     distance = 1.5
@@ -211,7 +219,7 @@ def test_start_holding_hands_the_object_to_the_gripper_and_it_closes_on_it(bridg
     try:
         gripper, box = sim.grippers["right"], next(b for b, n in sim.home.graspable.items() if n == "pill_box")
         head = [p.getJointState(sim.pr2.body_id, sim.pr2.joint_index[j], physicsClientId=sim.client)[0]
-                for j in robot.HEAD_JOINTS]
+                for j in HEAD_JOINTS]
         assert np.degrees(head) == pytest.approx([-31, 26], abs=0.1)   # the pose's head_deg, at its tag
         run_for(sim, 2.0)
         # Held out between the open fingers first: the fingertips touch nothing (their baseline).
@@ -227,7 +235,7 @@ def test_start_holding_hands_the_object_to_the_gripper_and_it_closes_on_it(bridg
         assert json.loads(sim.ground_truth().held_json)["right"] == "pill_box"
         # The fingers are one linkage (as on the PR2): a shove across the grip does not push the
         # object off-centre, one finger out and the other in.
-        tool = p.getLinkState(sim.pr2.body_id, sim.pr2.link_index[robot.TOOL_FRAMES["right"]],
+        tool = p.getLinkState(sim.pr2.body_id, sim.pr2.link_index[TOOL_FRAMES["right"]],
                               physicsClientId=sim.client)[5]
         across = 30.0 * np.array(p.getMatrixFromQuaternion(tool)).reshape(3, 3)[:, 1]
 
@@ -304,18 +312,18 @@ def test_no_service_reads_the_ground_truth():
 
 
 def test_servos_respect_joint_position_and_velocity_limits(bridge):
-    limits = robot.joint_limits()
-    torso = bridge.servos.by_name[robot.TORSO_JOINT]
+    limits = joint_limits()
+    torso = bridge.servos.by_name[TORSO_JOINT]
     start = bridge.servos.positions()[torso]
-    bridge.servos.command([robot.TORSO_JOINT, "l_elbow_flex_joint"], [5.0, 1.0], [0.0, 0.0], [0.0, 0.0])
-    assert bridge.servos.targets[torso] == limits[robot.TORSO_JOINT].upper
+    bridge.servos.command([TORSO_JOINT, "l_elbow_flex_joint"], [5.0, 1.0], [0.0, 0.0], [0.0, 0.0])
+    assert bridge.servos.targets[torso] == limits[TORSO_JOINT].upper
     run_for(bridge, 1.0)
     lifted = bridge.servos.positions()[torso] - start
-    assert 0.005 < lifted <= limits[robot.TORSO_JOINT].velocity * 1.0 + 0.002
+    assert 0.005 < lifted <= limits[TORSO_JOINT].velocity * 1.0 + 0.002
     elbow = bridge.servos.positions()[bridge.servos.by_name["l_elbow_flex_joint"]]
     assert elbow <= limits["l_elbow_flex_joint"].upper + math.radians(1.0)
-    bridge.servos.command([robot.TORSO_JOINT], [start], [0.0], [0.0])
-    tucked = robot.TUCK_PRESETS["l_arm_tucked"]
+    bridge.servos.command([TORSO_JOINT], [start], [0.0], [0.0])
+    tucked = TUCK_PRESETS["l_arm_tucked"]
     bridge.servos.command(list(tucked), list(tucked.values()), [0.0] * 7, [0.0] * 7)
     run_for(bridge, 2.0)
 
@@ -361,7 +369,7 @@ def test_a_joint_yields_only_to_more_than_its_effort_limit(bridge, torque, yield
     run_for(bridge, 1.0, lambda: p.applyExternalTorque(bridge.pr2.body_id, pan_link, [0, 0, torque],
                                                        p.WORLD_FRAME, physicsClientId=bridge.client))
     moved = abs(bridge.servos.positions()[index] - hold)
-    limits = robot.joint_limits()[joint]
+    limits = joint_limits()[joint]
     bridge.servos.command([joint], [hold], [0.0], [limits.effort])
     run_for(bridge, 2.0)
     assert bool(moved > math.radians(5.0)) is yields, f"moved {math.degrees(moved):.1f} deg under {torque} N m"

@@ -11,6 +11,7 @@ import pybullet as p
 import pytest
 from scipy.spatial.transform import Rotation
 
+from rosco import images
 from sim_bridge import camera
 from sim_bridge.camera import HEAD_HIRES, HEAD_RGBD, LightingVariation, lighting_at, render
 from sim_bridge.mechanisms.aruco_tag import ArucoTag
@@ -98,13 +99,13 @@ def test_depth_png_round_trip_is_exact_to_a_millimetre() -> None:
     depth = rng.uniform(0.3, 12.0, (480, 640)).astype(np.float32)
     depth[:20] = 0.0              # no reading
     depth[20, :5] = np.nan        # also no reading
-    back = camera.decode_depth(camera.encode_depth(depth))
+    back = images.decode_depth(images.encode_depth(depth))
     assert back.dtype == np.float32 and back.shape == depth.shape
     assert np.all(back[:21, :5] == 0.0)
     valid = np.isfinite(depth)
     assert np.max(np.abs(back[valid] - depth[valid])) <= 0.0005 + 1e-6
     rgb = (rng.uniform(0, 255, (48, 64, 3))).astype(np.uint8)
-    assert camera.decode_rgb(camera.encode_rgb(rgb)).shape == rgb.shape
+    assert images.decode_rgb(images.encode_rgb(rgb)).shape == rgb.shape
 
 
 def test_camera_info_is_the_model_calibration() -> None:

@@ -3,13 +3,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from lcmtypes import joint_key_frame_t, joint_trajectory_goal_t
-
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import call
 from executive.params import Param
+from lcmtypes import joint_key_frame_t, joint_trajectory_goal_t
+from pr2_description import ARM_JOINTS
 from rosco.channels import JOINT_TRAJECTORY
-from sim_bridge.robot import ARM_JOINTS
 
 ANGLES = Param("angle", "float", "joint angle", unit="deg", minimum=-3600.0, maximum=3600.0)
 

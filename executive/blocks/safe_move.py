@@ -3,13 +3,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from lcmtypes import safe_move_goal_t
-
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import call
 from executive.blocks.joint_sequence import ANGLES
 from executive.params import Param
-from sim_bridge.robot import ARM_JOINTS
+from lcmtypes import safe_move_goal_t
+from pr2_description import ARM_JOINTS
 from rosco.channels import SAFE_MOVE
 
 

@@ -23,16 +23,23 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 import pinocchio as pin
-from lcmtypes import (arm_waypoints_result_t, pose_t, position_priority_feedback_t, position_priority_goal_t,
-                      position_priority_result_t, velocity_priority_feedback_t, velocity_priority_goal_t,
-                      velocity_priority_result_t)
 from scipy.spatial.transform import Rotation
 
+from lcmtypes import (
+    arm_waypoints_result_t,
+    pose_t,
+    position_priority_feedback_t,
+    position_priority_goal_t,
+    position_priority_result_t,
+    velocity_priority_feedback_t,
+    velocity_priority_goal_t,
+    velocity_priority_result_t,
+)
+from pr2_description import ARM_JOINTS, BASE_FRAME, SIDES
 from rosco.frames import Transform
 from services.arm.kinematics import ArmIk
 from services.arm.motion import COMMAND_HZ, GoalFailed
 from services.arm.trajectory import GoalError
-from sim_bridge.robot import ARM_JOINTS, BASE_FRAME, SIDES
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle

@@ -16,16 +16,15 @@ link the moving joints carry, with OBSTACLE_MARGIN of clearance.
 from __future__ import annotations
 
 import itertools
-import xml.etree.ElementTree as ET
 from typing import Mapping
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from pr2_description import ARM_JOINTS, TORSO_JOINT, TUCK_PRESETS, geometry_model, joint_tree
 from rosco.frames import Transform
 from services.arm.kinematics import Kinematics
-from sim_bridge.robot import ARM_JOINTS, TORSO_JOINT, TUCK_PRESETS
 
 SAMPLES = 300
 ALWAYS_FRACTION = 0.9
@@ -42,10 +41,9 @@ class CollisionModel:
 
     def __init__(self, kin: Kinematics, seed: int = 0) -> None:
         self.kin = kin
-        self.geom = pin.buildGeomFromUrdf(kin.model, kin.urdf, pin.GeometryType.COLLISION)
+        self.geom = geometry_model(pin.GeometryType.COLLISION)
         self.link_of = [kin.model.frames[g.parentFrame].name for g in self.geom.geometryObjects]
-        self._parents = {j.find("child").get("link"): j.find("parent").get("link")
-                         for j in ET.parse(kin.urdf).getroot().iter("joint")}
+        self._parents = {child: parent for parent, child, _ in joint_tree()}
         candidates = [pin.CollisionPair(a, b) for a, b in itertools.combinations(range(self.geom.ngeoms), 2)
                       if not self._always_allowed(self.link_of[a], self.link_of[b])]
         for pair in candidates:

@@ -12,13 +12,27 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-from lcmtypes import (arm_motion_feedback_t, head_result_t, joint_trajectory_feedback_t,
-                      joint_trajectory_result_t, move_head_goal_t, spine_goal_t, spine_result_t)
 
+from lcmtypes import (
+    arm_motion_feedback_t,
+    head_result_t,
+    joint_trajectory_feedback_t,
+    joint_trajectory_result_t,
+    move_head_goal_t,
+    spine_goal_t,
+    spine_result_t,
+)
+from pr2_description import ARM_JOINTS, HEAD_JOINTS, TORSO_JOINT
 from services.arm.motion import COMMAND_HZ, GoalFailed, Motion
-from services.arm.trajectory import (GoalError, Path, RampPath, SplinePath, key_frame_matrix,
-                                     spline_path, velocity_problem)
-from sim_bridge.robot import ARM_JOINTS, HEAD_JOINTS, TORSO_JOINT
+from services.arm.trajectory import (
+    GoalError,
+    Path,
+    RampPath,
+    SplinePath,
+    key_frame_matrix,
+    spline_path,
+    velocity_problem,
+)
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle

@@ -14,7 +14,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
-from sim_bridge.robot import ARM_JOINTS, PR2_URDF, JointLimits, joint_limits
+import pr2_description
+from pr2_description import ARM_JOINTS, JointLimits, joint_limits
 
 LIMIT_MARGIN_RAD = 0.01     # IK keeps this far inside the hard limits
 SOLVE_STARTS = 8            # ArmIk.solve: the setpoint, then random configurations (fixed seed)
@@ -37,9 +38,8 @@ class IkGains:
 class Kinematics:
     """Forward kinematics and Jacobians on pr2.urdf; one instance is shared, `Data` is per goal."""
 
-    def __init__(self, urdf: str = str(PR2_URDF)) -> None:
-        self.urdf = urdf
-        self.model = pin.buildModelFromUrdf(urdf)
+    def __init__(self) -> None:
+        self.model = pr2_description.model()
         self.limits: dict[str, JointLimits] = joint_limits()
         self._q_slot: dict[str, tuple[int, int]] = {}
         self._v_index: dict[str, int] = {}

@@ -11,13 +11,13 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from lcmtypes import head_result_t, look_at_goal_t
 from scipy.optimize import least_squares
 
-from services.arm.joint_motion import stage_feedback, follow, head_result
+from lcmtypes import head_result_t, look_at_goal_t
+from pr2_description import HEAD_CAMERA_FRAME, HEAD_JOINTS
+from services.arm.joint_motion import follow, head_result, stage_feedback
 from services.arm.motion import GoalFailed
 from services.arm.trajectory import GoalError, spline_path, velocity_problem
-from sim_bridge.robot import HEAD_CAMERA_FRAME, HEAD_JOINTS
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle

@@ -16,14 +16,14 @@ import time
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-from lcmtypes import arm_motion_feedback_t, safe_move_goal_t, safe_move_result_t
 
+from lcmtypes import arm_motion_feedback_t, safe_move_goal_t, safe_move_result_t
+from pr2_description import ARM_JOINTS
 from services.arm.cartesian import pose_transform
 from services.arm.collision import OBSTACLE_MARGIN, Scene
 from services.arm.joint_motion import follow
 from services.arm.motion import GoalFailed
 from services.arm.trajectory import check_joints, segment_time, spline_path, wrap
-from sim_bridge.robot import ARM_JOINTS
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle

@@ -11,11 +11,21 @@ import contextlib
 from typing import Any, Callable, Iterator
 
 import numpy as np
-from lcmtypes import joint_command_t
 
+from lcmtypes import joint_command_t
+from pr2_description import BASE_FRAME
 from rosco.actions import ActionServer, ServerGoalHandle
-from rosco.channels import (JOINT_TRAJECTORY, LOOK_AT, MOVE_HEAD, POSITION_PRIORITY, SAFE_MOVE, SPINE, TUCK,
-                            VELOCITY_PRIORITY, ActionSpec)
+from rosco.channels import (
+    JOINT_TRAJECTORY,
+    LOOK_AT,
+    MOVE_HEAD,
+    POSITION_PRIORITY,
+    SAFE_MOVE,
+    SPINE,
+    TUCK,
+    VELOCITY_PRIORITY,
+    ActionSpec,
+)
 from rosco.frames import FrameError, StaleFrameError, Transform, TransformBuffer
 from rosco.process import ProcessContext
 from services.arm import cartesian, joint_motion, look_at, safe_move, tuck
@@ -24,7 +34,6 @@ from services.arm.kinematics import Kinematics
 from services.arm.motion import RUN_STOP_TEXT, GoalFailed, Interrupted, JointArbiter, Motion
 from services.arm.trajectory import GoalError
 from services.robot_io import JointStates, RunStop
-from sim_bridge.robot import BASE_FRAME
 
 FRAME_WAIT_S = 1.0        # clock s a goal waits for a frame gone stale before it fails
 

@@ -17,7 +17,7 @@ from typing import Protocol, Sequence
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
-from sim_bridge.robot import TORSO_JOINT, JointLimits
+from pr2_description import TORSO_JOINT, JointLimits
 
 SAMPLES_PER_SEGMENT = 40
 

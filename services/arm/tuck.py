@@ -13,13 +13,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from lcmtypes import arm_motion_feedback_t, tuck_goal_t, tuck_result_t
 
+from lcmtypes import arm_motion_feedback_t, tuck_goal_t, tuck_result_t
+from pr2_description import ARM_JOINTS, TUCK_PRESETS
 from services.arm.joint_motion import follow
 from services.arm.motion import GoalFailed
-from services.arm.trajectory import spline_path, segment_time, wrap
+from services.arm.trajectory import segment_time, spline_path, wrap
 from services.robot_io import arm_state
-from sim_bridge.robot import ARM_JOINTS, TUCK_PRESETS
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle

@@ -19,6 +19,7 @@ import numpy as np
 import pybullet as p
 from skimage.morphology import remove_small_holes
 
+from pr2_description import BASE_LASER_FRAME
 from services.base.occupancy import OccupancyMap, default_map_file
 from sim_bridge import robot
 from sim_bridge.world import Home
@@ -40,7 +41,7 @@ def laser_height() -> float:
     client = p.connect(p.DIRECT)
     try:
         pr2 = robot.load_pr2(client, fixed_base=True)
-        state = p.getLinkState(pr2.body_id, pr2.link_index[robot.BASE_LASER_FRAME], physicsClientId=client)
+        state = p.getLinkState(pr2.body_id, pr2.link_index[BASE_LASER_FRAME], physicsClientId=client)
         return float(state[4][2])
     finally:
         p.disconnect(client)

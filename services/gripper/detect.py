@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sim_bridge.robot import FINGERTIP_CELLS
+from pr2_description import FINGERTIP_CELLS
 
 CONTACT, BUMP, SLIP = "contact", "bump", "slip"
 EVENT_KINDS = (CONTACT, BUMP, SLIP)

@@ -12,17 +12,38 @@ import threading
 from typing import Callable
 
 import numpy as np
-from lcmtypes import (accelerometer_t, gripper_command_t, gripper_event_t, gripper_feedback_t,
-                      gripper_goal_t, gripper_result_t, gripper_signals_t, gripper_state_t,
-                      gripper_wait_goal_t, gripper_wait_result_t, tactile_t)
 
+from lcmtypes import (
+    accelerometer_t,
+    gripper_command_t,
+    gripper_event_t,
+    gripper_feedback_t,
+    gripper_goal_t,
+    gripper_result_t,
+    gripper_signals_t,
+    gripper_state_t,
+    gripper_wait_goal_t,
+    gripper_wait_result_t,
+    tactile_t,
+)
+from pr2_description import FINGER_JOINTS, SIDES, joint_limits
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.channels import GRIPPER, GRIPPER_WAIT_FOR_EVENT
 from rosco.process import ProcessContext
-from services.gripper.detect import (BUMP, CONTACT, EVENT_KINDS, HOLD_MIN_N, SLIP, BumpDetector,
-                                     EdgeTrigger, Reading, TactileDetector, TactileReadings, Thresholds)
+from services.gripper.detect import (
+    BUMP,
+    CONTACT,
+    EVENT_KINDS,
+    HOLD_MIN_N,
+    SLIP,
+    BumpDetector,
+    EdgeTrigger,
+    Reading,
+    TactileDetector,
+    TactileReadings,
+    Thresholds,
+)
 from services.robot_io import RunStop
-from sim_bridge.robot import FINGER_JOINTS, SIDES, joint_limits
 
 EVENTS_CHANNEL = "gripper/events"
 DEFAULT_EFFORT_N = 50.0

@@ -22,25 +22,36 @@ import threading
 from dataclasses import dataclass, replace
 
 import numpy as np
-from lcmtypes import (detect_face_goal_t, detect_face_result_t, detect_tags_goal_t, detect_tags_result_t,
-                      header_t, pose_t, rgbd_snapshot_goal_t, rgbd_snapshot_result_t, snapshot_goal_t,
-                      snapshot_result_t, tag_detection_t, tag_detections_t)
 from scipy.spatial.transform import Rotation
 
+from lcmtypes import (
+    detect_face_goal_t,
+    detect_face_result_t,
+    detect_tags_goal_t,
+    detect_tags_result_t,
+    header_t,
+    pose_t,
+    rgbd_snapshot_goal_t,
+    rgbd_snapshot_result_t,
+    snapshot_goal_t,
+    snapshot_result_t,
+    tag_detection_t,
+    tag_detections_t,
+)
+from pr2_description import BASE_FRAME, HEAD_CAMERA_FRAME
 from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, SNAPSHOT
 from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
+from rosco.images import decode_depth, decode_rgb
 from rosco.process import ProcessContext
 from services.perception import tag_frame
 from services.perception.cloud import cloud_in_frame, encode_cloud
 from services.perception.deployments import DeploymentError, DeploymentStore, task_frame_edges
 from services.perception.faces import FaceDetector
 from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, reproject_pixels
-from sim_bridge.camera import decode_depth, decode_rgb
-from sim_bridge.robot import BASE_FRAME, HEAD_CAMERA_FRAME
 
 TAGS_CHANNEL = "perception/tags"
 DEFAULT_FIXED_FRAME = "odom"

@@ -19,8 +19,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/rosco demo $(if $(GUI),--gui)
 
+# The layering first (import-linter names the import chain of a wrong arrow), then the tests.
 # Serial on purpose: two simulator test files at once overload 2 cores (flaky timing).
 test: $(STAMP)
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -q -p no:xdist
 
 test-long: $(STAMP)

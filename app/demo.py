@@ -25,7 +25,7 @@ from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.launch.cli import status_table
 from rosco.launch.handle import launched
-from services.perception.deployments import DeploymentStore, behavior_path
+from homes.deployments import DeploymentStore, behavior_path
 
 DEPLOYMENT = "living_light"      # in the default home, a deployment is named like its mechanism
 GROUND_TRUTH = "sim/ground_truth"

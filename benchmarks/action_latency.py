@@ -16,9 +16,9 @@ import threading
 import time
 
 import numpy as np
-from lcmtypes import empty_t, ping_goal_t
 
-from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
+from lcmtypes import empty_t, ping_goal_t
+from rosco.actions import ActionClient, ActionServer, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import BENCH_NOOP, BENCH_NOOP_THREADED
 from rosco.clock import Clock

@@ -35,6 +35,8 @@ import numpy as np
 import pinocchio as pin
 
 from benchmarks import processes
+from homes import map_file
+from homes.occupancy import OccupancyMap
 from lcmtypes import goal_id_t, ground_truth_t, joint_state_t, odometry_t, reset_robot_goal_t
 from pr2_description import ARM_JOINTS, TOOL_FRAMES, TUCK_PRESETS
 from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
@@ -45,7 +47,6 @@ from rosco.frames import Transform
 from services.arm.client import ArmClient
 from services.base import geometry
 from services.base.client import BaseClient
-from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.planner import CIRCUMSCRIBED_RADIUS_M, Costmap
 from services.robot_state import RobotModel
 
@@ -95,7 +96,7 @@ class Rig:
         self.odom: collections.deque[odometry_t] = collections.deque(maxlen=1000)
         self.truth: ground_truth_t | None = None
         self.model = RobotModel()
-        self.costmap = Costmap(OccupancyMap.load(default_map_file("default")))
+        self.costmap = Costmap(OccupancyMap.load(map_file("default")))
         bus.subscribe("joint_states", joint_state_t, self.states.append)
         bus.subscribe("base/odom", odometry_t, self.odom.append)
         bus.subscribe("sim/ground_truth", ground_truth_t, self._on_truth)

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from benchmarks import processes
+from homes.deployments import tag_frame
 from lcmtypes import (
     detect_face_goal_t,
     detect_tags_goal_t,
@@ -36,7 +37,6 @@ from rosco.bus import Bus
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT
 from rosco.clock import Clock
 from rosco.frames import FrameError, Transform, TransformBuffer
-from services.perception import tag_frame
 from services.perception.cloud import decode_cloud
 
 # Living-room wall tags the robot can face from 1-2 m, and the side of their normal (degrees)

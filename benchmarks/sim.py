@@ -37,7 +37,7 @@ def _raw_rtf(sim_seconds: float) -> float:
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setTimeStep(1.0 / PHYSICS_HZ, physicsClientId=client)
         home = Home(client, "default")
-        start = home.spec["robot_start"]["default"]["xyz"]
+        start = home.site.robot_start.default.xyz
         pr2 = robot.load_pr2(client, (start[0], start[1], 0.0))
         hold = p.createConstraint(pr2.body_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
                                   [start[0], start[1], 0.0], physicsClientId=client)

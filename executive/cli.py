@@ -10,12 +10,11 @@ import uuid
 from contextlib import ExitStack
 from pathlib import Path
 
-from lcmtypes import executive_command_t, executive_status_t, trigger_t
-
 from executive.behavior import BehaviorError, load_behavior
 from executive.blocks import registry
 from executive.schema import behavior_schema
 from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
+from lcmtypes import executive_command_t, executive_status_t, trigger_t
 from rosco.bus import Bus
 from rosco.errors import UserError
 
@@ -105,7 +104,7 @@ class StatusFollower:
 
 def run_behavior(args: argparse.Namespace) -> int:
     if args.deployment:
-        from services.perception.deployments import DeploymentStore, behavior_path
+        from homes.deployments import DeploymentStore, behavior_path
 
         deployment = DeploymentStore(args.home).get(args.deployment)
         found = behavior_path(deployment.behavior)

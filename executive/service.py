@@ -9,11 +9,10 @@ from __future__ import annotations
 import threading
 import uuid
 
-from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
-
 from executive.behavior import BehaviorError, load_behavior
 from executive.engine import Executor, NodeStatus, run_node
 from executive.services import Services
+from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
 from rosco.channels import DETECT_TAGS
 from rosco.process import ProcessContext
 
@@ -93,7 +92,7 @@ class ExecutiveService:
 
     def _bind_task_frame(self, name: str, home: str) -> str | None:
         """task_frame := the deployment's tag pose composed with its offset (thesis 2.3)."""
-        from services.perception.deployments import DeploymentError, DeploymentStore
+        from homes.deployments import DeploymentError, DeploymentStore
 
         try:
             deployment = DeploymentStore(home).get(name)

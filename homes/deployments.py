@@ -5,7 +5,7 @@ The store is SQLite at `$ROSCO_HOME/homes/<home>/deployments.sqlite`. Every chan
 transaction (write-ahead log, synchronous commits): a process killed in the middle of a write
 leaves the old row or the new one, never a mix, and every change is kept in a history whose
 length is the row's revision. On first use the store imports the home's shipped deployments
-(`sim_bridge/homes/<home>/deployments.yaml`), once: a shipped entry the user removed stays
+(`homes/<home>/deployments.yaml`), once: a shipped entry the user removed stays
 removed. Offsets are kept in the units people type: metres and degrees (roll, pitch, yaw about
 the tag's fixed x, y, z axes, as ROS's RPY).
 
@@ -29,14 +29,12 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
-import sim_bridge
+from homes import DEPLOYMENTS_FILE, HOMES_DIR
 from rosco.errors import UserError
 from rosco.frames import Transform
 from rosco.paths import rosco_home
-from services.perception import tag_frame, task_frame_name
 
-SHIPPED_HOMES = Path(sim_bridge.__file__).resolve().parent / "homes"
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 FILE_FORMAT = 1
 SCHEMA_VERSION = 1
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
@@ -157,6 +155,16 @@ def behavior_path(behavior: str) -> Path | None:
     return None
 
 
+def tag_frame(tag_id: int) -> str:
+    """The frame perception keeps a tag's last seen pose in."""
+    return f"tag_{tag_id}"
+
+
+def task_frame_name(deployment: str) -> str:
+    """The frame a deployed behavior's task frame is published as, hanging from its tag."""
+    return f"task_{deployment}"
+
+
 # -- validation ------------------------------------------------------------------------------
 
 def check_name(name: str, what: str = "deployment name") -> str:
@@ -206,7 +214,7 @@ class DeploymentStore:
     def __init__(self, home: str = "default", root: Path | None = None) -> None:
         self.home = check_home(home)
         self.path = (root or rosco_home() / "homes") / home / "deployments.sqlite"
-        self.shipped = SHIPPED_HOMES / home / "deployments.yaml"
+        self.shipped = HOMES_DIR / home / DEPLOYMENTS_FILE
 
     # -- reading -------------------------------------------------------------------------
     def list(self) -> list[Deployment]:

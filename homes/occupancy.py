@@ -144,8 +144,3 @@ class OccupancyMap:
                    laser, occupied, occupied | free, float(meta.get("laser_height", 0.0)),
                    (float(start[0]), float(start[1]), float(start[2])))
 
-
-def default_map_file(home: str = "default") -> Path:
-    from sim_bridge.world import HOMES_DIR
-
-    return HOMES_DIR / home / "map.yaml"

@@ -24,7 +24,7 @@ def parse_rtf(text: str) -> float | None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sim_bridge", description=__doc__)
-    parser.add_argument("--home", default="default", help="home name (sim_bridge/homes/NAME) or home.yaml path")
+    parser.add_argument("--home", default="default", help="home name (sim_bridge/worlds/NAME, site data in homes/NAME) or home.yaml path")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     parser.add_argument("--rtf", type=parse_rtf, default=1.0, help="real-time factor, or 'max' (default 1)")
     parser.add_argument("--gui", action="store_true", default=os.environ.get("ROSCO_GUI") == "1",
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="stream the head RGB-D camera at this sim rate (default 0: snapshots only)")
     parser.add_argument("--start-room", help="start at a random collision-free pose in this room")
     parser.add_argument("--start-pose", metavar="NAME|X,Y,YAW", default=os.environ.get("ROSCO_START_POSE") or None,
-                        help="start at a pose the home names (robot_start.poses), or at x,y (m) and yaw (deg) "
+                        help="start at a pose the home names (homes/NAME/site.yaml robot_start.poses), or at x,y (m) and yaw (deg) "
                              "(default: $ROSCO_START_POSE, else the home's default)")
     parser.add_argument("--start-holding", metavar="SIDE:OBJECT", default=os.environ.get("ROSCO_START_HOLDING") or None,
                         help="start with that arm untucked and the home's graspable object closed in its gripper, "

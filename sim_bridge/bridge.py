@@ -79,7 +79,7 @@ from sim_bridge.base import HolonomicBase, Pose2D
 from sim_bridge.grippers import Gripper, GripperLinks
 from sim_bridge.laser import BEAMS, RANGE_MAX_M, RANGE_MIN_M, ROBOT_COLLISION_GROUP, BaseLaser
 from sim_bridge.servos import JointServos, ServoJoint
-from sim_bridge.world import Home, start_pose
+from sim_bridge.world import Home
 
 log = logging.getLogger("rosco.sim_bridge")
 SIDES = ("left", "right")
@@ -188,14 +188,14 @@ class SimBridge:
 
     def _start(self, given: str | None) -> Pose2D:
         """The home's default start, one of its named poses, or "x,y,yaw_deg"."""
-        return Pose2D(*start_pose(self.home.spec, given, f"--start-pose {given!r}"))
+        return Pose2D(*self.home.site.start_pose(given, f"--start-pose {given!r}"))
 
     def _point_head(self, start_pose: str | None) -> None:
         """A named start pose may give head_deg [pan, tilt]: the head turned to see its tag."""
-        spec = self.home.spec.get("robot_start", {}).get("poses", {}).get(start_pose or "", {})
-        if "head_deg" not in spec:
+        named = self.home.site.robot_start.poses.get(start_pose or "")
+        if named is None or named.head_deg is None:
             return
-        angles = [math.radians(float(v)) for v in spec["head_deg"]]
+        angles = [math.radians(v) for v in named.head_deg]
         for joint, value in zip(HEAD_JOINTS, angles, strict=True):
             p.resetJointState(self.pr2.body_id, self.pr2.joint_index[joint], value, physicsClientId=self.client)
         self.servos.command(list(HEAD_JOINTS), angles, [0.0, 0.0], [0.0, 0.0])
@@ -223,11 +223,11 @@ class SimBridge:
 
     def random_start(self, room: str, seed: int) -> Pose2D:
         """A collision-free pose in the room's start region, facing anywhere (experiments only)."""
-        regions = self.home.spec.get("robot_start", {}).get("regions", {})
+        regions = self.home.site.robot_start.regions
         if room not in regions:
             raise UserError(f"home '{self.home.name}' has no start region '{room}'; "
                             f"known: {', '.join(sorted(regions))}")
-        x0, y0, x1, y1 = (float(v) for v in regions[room])
+        x0, y0, x1, y1 = regions[room]
         rng = np.random.default_rng(seed)
         others = [b for b in range(p.getNumBodies(physicsClientId=self.client))
                   if p.getBodyUniqueId(b, physicsClientId=self.client) not in (self.pr2.body_id, self.home.floor)]

@@ -14,6 +14,8 @@ from typing import Callable, Iterator
 import numpy as np
 import pytest
 
+from homes import map_file
+from homes.occupancy import OccupancyMap
 from lcmtypes import (
     base_pose_t,
     goal_id_t,
@@ -31,14 +33,13 @@ from rosco.channels import NAVIGATE, NAVIGATE_REFINED, RESET_ROBOT
 from rosco.clock import Clock
 from rosco.frames import Transform, TransformBuffer
 from services.base import POSE_CHANNEL, geometry
-from services.base.build_map import build
 from services.base.client import BaseClient
 from services.base.motion import predicted_collision, safe_twist
 from services.base.obstacles import ObstacleLayer
-from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.planner import Costmap, Plan
 from services.robot_io import JointStates, arm_state
 from sim_bridge.base import STOP_DECEL_MPS2
+from sim_bridge.build_map import build
 from tests.support import Processes, free_udpm_url, wait_for
 
 RTF = "2"
@@ -175,15 +176,15 @@ def _errors(expected: np.ndarray, actual: np.ndarray) -> tuple[float, float]:
 
 
 def test_the_committed_map_is_the_one_the_home_gives():
-    fresh, committed = build("default"), OccupancyMap.load(default_map_file("default"))
+    fresh, committed = build("default"), OccupancyMap.load(map_file("default"))
     assert committed.shape == fresh.shape and committed.origin == pytest.approx(fresh.origin)
-    assert np.array_equal(committed.laser, fresh.laser), "run `python -m services.base.build_map --home default`"
+    assert np.array_equal(committed.laser, fresh.laser), "run `python -m sim_bridge.build_map --home default`"
     assert np.array_equal(committed.obstacle, fresh.obstacle)
     assert committed.start_pose == pytest.approx(fresh.start_pose)
 
 
 def test_the_laser_marks_an_unmapped_obstacle_and_plans_go_around_it():
-    grid = OccupancyMap.load(default_map_file("default"))
+    grid = OccupancyMap.load(map_file("default"))
     start, goal = np.array([4.0, 2.0, 0.0]), np.array([6.5, 2.0, 0.0])
     direct = Costmap(grid).plan(start, goal)
     assert isinstance(direct, Plan) and direct.length_m < 3.0      # through the kitchen doorway

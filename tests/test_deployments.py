@@ -16,15 +16,14 @@ import pybullet as p
 import pytest
 from scipy.spatial.transform import Rotation
 
+from homes.deployments import Deployment, DeploymentError, DeploymentStore, Offset, load_deployments_file, task_frame
 from rosco.cli import main as rosco
 from rosco.frames import Transform
-from services.perception.deployments import (Deployment, DeploymentError, DeploymentStore, Offset,
-                                             load_deployments_file, task_frame)
 from sim_bridge.world import Home
 from tests.support import REPO, wait_for
 
 WRITER = """
-from services.perception.deployments import DeploymentStore
+from homes.deployments import DeploymentStore
 store = DeploymentStore("default")
 while True:
     store.adjust("living_light", (0.001, 0.0, 0.0), (0.0, 0.0, 0.0))

@@ -85,10 +85,11 @@ def hand_at_reach() -> Hand:
 
 def write_home(folder: Path, mechanisms: list[dict] = (), walls: list[dict] = ()) -> Path:
     home = {"format": 1, "name": "gripper_test", "floor": {"size": [9.0, 8.0], "center": [4.5, 4.0]},
-            "robot_start": {"default": {"xyz": [*ROBOT_AT, 0.0]}},
             "mechanisms": list(mechanisms), "walls": list(walls)}
     path = folder / "home.yaml"
     path.write_text(yaml.safe_dump(home))
+    site = {"format": 1, "name": "gripper_test", "robot_start": {"default": {"xyz": [*ROBOT_AT, 0.0]}}}
+    (folder / "site.yaml").write_text(yaml.safe_dump(site))
     return path
 
 

@@ -22,10 +22,10 @@ import pytest
 import yaml
 
 from sim_bridge.mechanisms import _shapes
-from sim_bridge.world import HOMES_DIR, Home, HomeFileError
+from sim_bridge.world import WORLDS_DIR, Home, HomeFileError
 
 DT = 1.0 / 240.0
-DEFAULT = HOMES_DIR / "default"
+DEFAULT = WORLDS_DIR / "default"
 SWITCHES = ["living_light", "kitchen_light", "bedroom_light", "living_rocker", "closet_rocker"]
 # Where a PR2 stands to use each thing (base centre), and the doorways it drives through.
 STAND_POSES = {

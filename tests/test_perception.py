@@ -21,9 +21,9 @@ from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, subscribed_by
 from rosco.cli import main as rosco
+from rosco.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from rosco.clock import Clock
 from rosco.frames import Transform
-from services.perception.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from services.perception.cloud import decode_cloud
 from services.perception.service import TAGS_CHANNEL
 from tests.support import Processes, wait_for

@@ -195,7 +195,7 @@ def test_laser_measures_the_distance_to_a_wall(bridge):
 
 
 def test_random_start_poses_are_collision_free_and_inside_the_room(bridge):
-    region = bridge.home.spec["robot_start"]["regions"]["kitchen"]
+    region = bridge.home.site.robot_start.regions["kitchen"]
     poses = [bridge.random_start("kitchen", seed) for seed in range(3)]
     for pose in poses:
         assert region[0] <= pose.x <= region[2] and region[1] <= pose.y <= region[3]

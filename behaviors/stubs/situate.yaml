@@ -1,6 +1,6 @@
 # The stub of every manipulation behavior (thesis 3.2.2): situate the robot in front of the
 # task frame. Start a new behavior from it with `rosco new my_behavior.yaml --from situate`.
-# Task frames (see sim_bridge/homes/default/deployments.yaml): origin at the point the
+# Task frames (see homes/default/deployments.yaml): origin at the point the
 # behavior works on, x out of the mechanism toward the robot, z up.
 format: 1
 name: situate

@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from executive.blocks import Block, BlockContext, register
 from executive.params import Param
+from rosco.clicks import wait_for_click
 from rosco.frames import FrameError, Transform
-from services.perception.clicks import wait_for_click
 
 
 @register

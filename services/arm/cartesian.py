@@ -27,7 +27,6 @@ from scipy.spatial.transform import Rotation
 
 from lcmtypes import (
     arm_waypoints_result_t,
-    pose_t,
     position_priority_feedback_t,
     position_priority_goal_t,
     position_priority_result_t,
@@ -39,11 +38,12 @@ from pr2_description import ARM_JOINTS, BASE_FRAME, SIDES
 from rosco.frames import Transform
 from services.arm.kinematics import ArmIk
 from services.arm.motion import COMMAND_HZ, GoalFailed
+from services.arm.poses import pose_transform, se3, transform
+from services.arm.robot import ArmRobot
 from services.arm.trajectory import GoalError
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
-    from services.arm.service import ArmService
 
 ODOM_FRAME = "odom"
 LEAD_RAD = 0.1                      # velocity priority: setpoint within this of the measured joints
@@ -62,24 +62,6 @@ SETTLED_RAD_S = 0.05                # position priority ends with every arm join
 # the joint setpoints never jump and the tool frame stays on the line, just later.
 VP_MAX_STEP_S = 0.1
 PP_MAX_STEP_S = 0.02
-
-
-def se3(t: Transform) -> pin.SE3:
-    return pin.SE3(t.rotation.as_matrix(), np.asarray(t.translation, dtype=float))
-
-
-def transform(pose: pin.SE3) -> Transform:
-    return Transform.from_matrix(pose.homogeneous)
-
-
-def pose_transform(pose: pose_t, what: str) -> Transform:
-    """A wire pose as a Transform; a zero or non-finite quaternion is refused, others normalized."""
-    xyz, quat = np.array(pose.position, dtype=float), np.array(pose.orientation, dtype=float)
-    if not (np.all(np.isfinite(xyz)) and np.all(np.isfinite(quat))):
-        raise GoalError(f"{what}: the pose has a non-finite number")
-    if np.linalg.norm(quat) < 1e-6:
-        raise GoalError(f"{what}: orientation (0, 0, 0, 0) is not a rotation; the identity is (0, 0, 0, 1)")
-    return Transform.from_xyz_quat(xyz, quat / np.linalg.norm(quat))
 
 
 def interpolate(a: Transform, b: Transform, u: float) -> Transform:
@@ -117,14 +99,14 @@ def _non_negative(**values: float) -> None:
             raise GoalError(f"{name} must be a number >= 0 (0: the default), got {value:g}")
 
 
-def _others(service: "ArmService", joints: Sequence[str]) -> dict[str, float]:
+def _others(robot: ArmRobot, joints: Sequence[str]) -> dict[str, float]:
     """Every measured joint except `joints`: the rest of the robot as the IK sees it."""
-    return {n: v for n, v in service.joints.position.items() if n not in joints}
+    return {n: v for n, v in robot.joints.position.items() if n not in joints}
 
 
 # ---- arm/velocity_priority ------------------------------------------------------------
 
-def validate_velocity_priority(service: "ArmService", goal: velocity_priority_goal_t) -> str | None:
+def validate_velocity_priority(robot: ArmRobot, goal: velocity_priority_goal_t) -> str | None:
     _non_negative(max_effort=goal.max_effort, position_tolerance=goal.position_tolerance,
                   angle_tolerance=goal.angle_tolerance)
     if not goal.arms:
@@ -135,9 +117,9 @@ def validate_velocity_priority(service: "ArmService", goal: velocity_priority_go
             return f"unknown arm '{side}': use 'left' or 'right'"
     if len(set(sides)) != len(sides):
         return "each arm may appear only once; put all of an arm's waypoints in one entry"
-    service.base_from(goal.frame)
+    robot.base_from(goal.frame)
     joints = [n for side in sides for n in ARM_JOINTS[side]]
-    if service.kin.moves_with(goal.frame, joints):
+    if robot.kin.moves_with(goal.frame, joints):
         return (f"frame '{goal.frame}' moves with the arm being moved, so the waypoints would run away "
                 f"from it; freeze it first (a frozen frame) or use position priority")
     for entry in goal.arms:
@@ -243,32 +225,32 @@ class _Schedule:
         return msg
 
 
-def execute_velocity_priority(service: "ArmService", handle: "ServerGoalHandle") -> velocity_priority_result_t:
+def execute_velocity_priority(robot: ArmRobot, handle: "ServerGoalHandle") -> velocity_priority_result_t:
     goal: velocity_priority_goal_t = handle.goal
     effort = goal.max_effort or VP_DEFAULT_EFFORT
     tolerance = (goal.position_tolerance or VP_POSITION_TOLERANCE, goal.angle_tolerance or VP_ANGLE_TOLERANCE)
     joints = [n for entry in goal.arms for n in ARM_JOINTS[entry.arm]]
-    with service.motion(handle, joints, "arm/velocity_priority") as motion:
+    with robot.motion(handle, joints, "arm/velocity_priority") as motion:
         frame_from_base = motion.base_from(goal.frame).inverse()
-        others = _others(service, joints)
+        others = _others(robot, joints)
         schedules = []
         for entry in goal.arms:
-            ik = ArmIk(service.kin, entry.arm, service.positions(ARM_JOINTS[entry.arm]))
+            ik = ArmIk(robot.kin, entry.arm, robot.positions(ARM_JOINTS[entry.arm]))
             start = frame_from_base * transform(ik.tool_pose(others))
             schedule = _Schedule(entry.arm, ik, start, entry.waypoints)
             schedule.plan_approach(others, frame_from_base.inverse(), tolerance)
             schedules.append(schedule)
         end = max(s.end for s in schedules)
         t = 0.0  # schedule time
-        last = service.clock.now()
-        rate = service.clock.rate(COMMAND_HZ)
+        last = robot.clock.now()
+        rate = robot.clock.rate(COMMAND_HZ)
         while True:
             motion.check()
-            now = service.clock.now()
+            now = robot.clock.now()
             dt, last = min(now - last, VP_MAX_STEP_S) or 1.0 / COMMAND_HZ, now
             t += dt
             base_from_frame = motion.base_from(goal.frame)
-            others = _others(service, joints)
+            others = _others(robot, joints)
             positions, velocities, heading, lag = [], [], [], []
             for schedule in schedules:
                 pose, twist, ahead = schedule.setpoint(t)
@@ -279,7 +261,7 @@ def execute_velocity_priority(service: "ArmService", handle: "ServerGoalHandle")
                     ik.theta, velocity = approach
                 else:
                     velocity = ik.step(others, se3(target), in_axes(base_from_frame, twist), dt)
-                measured = service.positions(ik.joints)
+                measured = robot.positions(ik.joints)
                 ik.limit_lead(measured, LEAD_RAD)
                 tool = transform(ik.tool_pose(others, measured))
                 schedule.observe(t, base_from_frame.inverse() * tool, tolerance)
@@ -307,14 +289,14 @@ def execute_velocity_priority(service: "ArmService", handle: "ServerGoalHandle")
 
 # ---- arm/position_priority -------------------------------------------------------------
 
-def validate_position_priority(service: "ArmService", goal: position_priority_goal_t) -> str | None:
+def validate_position_priority(robot: ArmRobot, goal: position_priority_goal_t) -> str | None:
     if goal.arm not in SIDES:
         return f"unknown arm '{goal.arm}': use 'left' or 'right'"
     _non_negative(linear_speed=goal.linear_speed, angular_speed=goal.angular_speed, max_effort=goal.max_effort,
                   timeout=goal.timeout, position_tolerance=goal.position_tolerance,
                   angle_tolerance=goal.angle_tolerance)
     pose_transform(goal.pose, "goal")
-    service.base_from(goal.frame)
+    robot.base_from(goal.frame)
     return None
 
 
@@ -348,30 +330,30 @@ class _Line:
         return interpolate(self.start, self.goal, s), self._twist * rate, s
 
 
-def execute_position_priority(service: "ArmService", handle: "ServerGoalHandle") -> position_priority_result_t:
+def execute_position_priority(robot: ArmRobot, handle: "ServerGoalHandle") -> position_priority_result_t:
     goal: position_priority_goal_t = handle.goal
     side, joints = goal.arm, ARM_JOINTS[goal.arm]
     tolerance = (goal.position_tolerance or PP_POSITION_TOLERANCE, goal.angle_tolerance or PP_ANGLE_TOLERANCE)
-    with service.motion(handle, joints, "arm/position_priority") as motion:
+    with robot.motion(handle, joints, "arm/position_priority") as motion:
         # Frozen where it is now: a gripper frame would otherwise move with the gripper.
-        anchor = ODOM_FRAME if ODOM_FRAME in service.tf.frames() else BASE_FRAME
+        anchor = ODOM_FRAME if ODOM_FRAME in robot.tf.frames() else BASE_FRAME
         anchor_from_base = motion.base_from(anchor).inverse()
         goal_pose = anchor_from_base * motion.base_from(goal.frame) * pose_transform(goal.pose, "goal")
-        others = _others(service, joints)
-        ik = ArmIk(service.kin, side, service.positions(joints))
+        others = _others(robot, joints)
+        ik = ArmIk(robot.kin, side, robot.positions(joints))
         line = _Line(anchor_from_base * transform(ik.tool_pose(others)), goal_pose,
                      goal.linear_speed or PP_LINEAR_SPEED, goal.angular_speed or PP_ANGULAR_SPEED)
         timeout = goal.timeout or 3.0 * line.duration + 5.0
         tau, max_line_error = 0.0, 0.0
-        t0 = last = service.clock.now()
-        rate = service.clock.rate(COMMAND_HZ)
+        t0 = last = robot.clock.now()
+        rate = robot.clock.rate(COMMAND_HZ)
         while True:
             motion.check()
-            now = service.clock.now()
+            now = robot.clock.now()
             dt, last = min(now - last, PP_MAX_STEP_S) or 1.0 / COMMAND_HZ, now
             base_from_anchor = motion.base_from(anchor)
-            others = _others(service, joints)
-            measured = service.positions(joints)
+            others = _others(robot, joints)
+            measured = robot.positions(joints)
             tool = base_from_anchor.inverse() * transform(ik.tool_pose(others, measured))
             setpoint, _, _ = line.at(tau)
             keeping_up = (np.linalg.norm(tool.translation - setpoint.translation) < LAG_M
@@ -389,7 +371,7 @@ def execute_position_priority(service: "ArmService", handle: "ServerGoalHandle")
             distance = float(np.linalg.norm(tool.translation - goal_pose.translation))
             angle = angle_between(tool.rotation, goal_pose.rotation)
             elapsed = now - t0
-            at_rest = max(abs(service.joints.velocity[n]) for n in joints) < SETTLED_RAD_S
+            at_rest = max(abs(robot.joints.velocity[n]) for n in joints) < SETTLED_RAD_S
             if tau >= line.duration and distance <= tolerance[0] and angle <= tolerance[1] and at_rest:
                 break  # there and at rest: the next motion starts from where the arm really is
             if elapsed > timeout:

@@ -14,15 +14,37 @@ from __future__ import annotations
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
-from lcmtypes import (arm_box_t, arm_waypoints_t, cartesian_waypoint_t, head_key_frame_t, joint_key_frame_t,
-                      joint_trajectory_goal_t, look_at_goal_t, move_head_goal_t, pose_t, position_priority_goal_t,
-                      safe_move_goal_t, spine_goal_t, tuck_goal_t, velocity_priority_goal_t)
 
+from lcmtypes import (
+    arm_box_t,
+    arm_waypoints_t,
+    cartesian_waypoint_t,
+    head_key_frame_t,
+    joint_key_frame_t,
+    joint_trajectory_goal_t,
+    look_at_goal_t,
+    move_head_goal_t,
+    pose_t,
+    position_priority_goal_t,
+    safe_move_goal_t,
+    spine_goal_t,
+    tuck_goal_t,
+    velocity_priority_goal_t,
+)
 from rosco.actions import ActionClient, ClientGoalHandle
 from rosco.actions.client import DEFAULT_LOST_TIMEOUT_S
 from rosco.bus import Bus
-from rosco.channels import (JOINT_TRAJECTORY, LOOK_AT, MOVE_HEAD, POSITION_PRIORITY, SAFE_MOVE, SPINE, TUCK,
-                            VELOCITY_PRIORITY, ActionSpec)
+from rosco.channels import (
+    JOINT_TRAJECTORY,
+    LOOK_AT,
+    MOVE_HEAD,
+    POSITION_PRIORITY,
+    SAFE_MOVE,
+    SPINE,
+    TUCK,
+    VELOCITY_PRIORITY,
+    ActionSpec,
+)
 from rosco.clock import Clock
 
 IDENTITY = (0.0, 0.0, 0.0, 1.0)

@@ -15,14 +15,14 @@ from scipy.optimize import least_squares
 
 from lcmtypes import head_result_t, look_at_goal_t
 from pr2_description import HEAD_CAMERA_FRAME, HEAD_JOINTS
-from services.arm.joint_motion import follow, head_result, stage_feedback
 from services.arm.motion import GoalFailed
+from services.arm.playback import follow, head_result, stage_feedback
+from services.arm.robot import ArmRobot
 from services.arm.trajectory import GoalError, spline_path, velocity_problem
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
     from services.arm.kinematics import Kinematics
-    from services.arm.service import ArmService
 
 HEAD_SPEED = 1.0          # rad/s of the default duration
 MIN_DURATION_S = 0.5
@@ -58,46 +58,46 @@ def pointing_error(direction_in_camera: np.ndarray) -> float:
     return float(math.acos(np.clip(direction_in_camera[2], -1.0, 1.0)))
 
 
-def _target(service: "ArmService", goal: look_at_goal_t) -> np.ndarray:
+def _target(robot: ArmRobot, goal: look_at_goal_t) -> np.ndarray:
     point = np.array(goal.point, dtype=float)
     if not np.all(np.isfinite(point)):
         raise GoalError(f"point {tuple(goal.point)} has a non-finite number")
-    return service.base_from(goal.frame).apply(point)
+    return robot.base_from(goal.frame).apply(point)
 
 
-def validate(service: "ArmService", goal: look_at_goal_t) -> str | None:
+def validate(robot: ArmRobot, goal: look_at_goal_t) -> str | None:
     if not math.isfinite(goal.duration) or goal.duration < 0:
         return f"duration must be >= 0 s (0: from a {HEAD_SPEED:g} rad/s head speed), got {goal.duration:g}"
-    _target(service, goal)
+    _target(robot, goal)
     return None
 
 
-def measured_pointing_error(service: "ArmService", target: np.ndarray) -> float:
-    kin = service.kin
-    camera = kin.frame_pose(kin.new_data(), kin.configuration(dict(service.joints.position)), HEAD_CAMERA_FRAME)
+def measured_pointing_error(robot: ArmRobot, target: np.ndarray) -> float:
+    kin = robot.kin
+    camera = kin.frame_pose(kin.new_data(), kin.configuration(dict(robot.joints.position)), HEAD_CAMERA_FRAME)
     d = camera.rotation.T @ (target - camera.translation)
     return pointing_error(d / np.linalg.norm(d))
 
 
-def execute(service: "ArmService", handle: "ServerGoalHandle") -> head_result_t:
+def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> head_result_t:
     goal: look_at_goal_t = handle.goal
-    target = _target(service, goal)
-    positions = dict(service.joints.position)
-    kin = service.kin
+    target = _target(robot, goal)
+    positions = dict(robot.joints.position)
+    kin = robot.kin
     camera = kin.frame_pose(kin.new_data(), kin.configuration(positions), HEAD_CAMERA_FRAME)
     if np.linalg.norm(target - camera.translation) < MIN_RANGE_M:
         raise GoalFailed(f"the point is {np.linalg.norm(target - camera.translation) * 100:.0f} cm from the "
                          f"camera: too close to look at")
-    angles, left_over = solve(service.kin, positions, target)
+    angles, left_over = solve(robot.kin, positions, target)
     if left_over > POINTING_TOLERANCE:
         raise GoalFailed(f"the head cannot point at it: {math.degrees(left_over):.1f} deg off at the "
                          f"pan/tilt limits")
-    start = service.positions(HEAD_JOINTS)
+    start = robot.positions(HEAD_JOINTS)
     duration = goal.duration or max(MIN_DURATION_S, float(np.max(np.abs(angles - start))) / HEAD_SPEED)
     path = spline_path(HEAD_JOINTS, start, [duration], angles[None, :])
-    problem = velocity_problem(path, service.kin.limits)
+    problem = velocity_problem(path, robot.kin.limits)
     if problem:
         raise GoalFailed(f"duration {duration:g} s is too short: {problem}")
-    with service.motion(handle, HEAD_JOINTS, "arm/look_at") as motion:
+    with robot.motion(handle, HEAD_JOINTS, "arm/look_at") as motion:
         error, reached = follow(motion, path, on_feedback=stage_feedback(handle, motion, path, "head"))
-    return head_result(service, error, reached, measured_pointing_error(service, target))
+    return head_result(robot, error, reached, measured_pointing_error(robot, target))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -18,7 +18,6 @@ from rosco.frames import FrameError, Transform
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
-    from services.arm.service import ArmService
 
 COMMAND_HZ = 100.0
 FEEDBACK_PERIOD_S = 0.1
@@ -86,39 +85,53 @@ class JointArbiter:
         claim.released.set()
 
 
+class MotionRobot(Protocol):
+    """What a motion needs of the robot (services.arm.robot.ArmRobot is the one there is)."""
+
+    arbiter: JointArbiter
+    clock: Any
+    joints: Any
+    run_stop: Any
+
+    def publish_command(self, names: list[str], positions: np.ndarray, velocities: np.ndarray,
+                        max_effort: float) -> None: ...
+
+    def base_from(self, frame: str) -> Transform: ...
+
+
 class Motion:
     """One goal moving `joints`: claims them, commands them, and checks whether to stop."""
 
-    def __init__(self, service: "ArmService", handle: "ServerGoalHandle", joints: list[str],
+    def __init__(self, robot: "MotionRobot", handle: "ServerGoalHandle", joints: list[str],
                  label: str) -> None:
-        self.service, self.handle, self.label = service, handle, label
+        self.robot, self.handle, self.label = robot, handle, label
         self.joints = list(joints)
-        self.claim = service.arbiter.claim(label, set(joints))
-        self.started = service.clock.now()
+        self.claim = robot.arbiter.claim(label, set(joints))
+        self.started = robot.clock.now()
         self._last_feedback = -1e9
-        self._stamp, self._stamp_at = service.joints.stamp, time.monotonic()
+        self._stamp, self._stamp_at = robot.joints.stamp, time.monotonic()
         self._frames: dict[str, Transform] = {}
 
     def close(self) -> None:
-        self.service.arbiter.release(self.claim)
+        self.robot.arbiter.release(self.claim)
 
     def elapsed(self) -> float:
-        return self.service.clock.now() - self.started
+        return self.robot.clock.now() - self.started
 
     def check(self) -> None:
         """Raises Interrupted when the motion has to end now."""
-        service = self.service
-        if service.run_stop.engaged:
+        robot = self.robot
+        if robot.run_stop.engaged:
             raise Interrupted("run_stop", RUN_STOP_TEXT)
         if self.handle.cancel_requested.is_set():
             raise Interrupted("cancel", "cancelled: holding where the arm is")
         if self.claim.taken_by is not None:
             raise Interrupted("takeover", f"'{self.claim.taken_by}' took over the joints")
         now = time.monotonic()
-        if service.joints.stamp != self._stamp:
-            self._stamp, self._stamp_at = service.joints.stamp, now
+        if robot.joints.stamp != self._stamp:
+            self._stamp, self._stamp_at = robot.joints.stamp, now
         elif (now - self._stamp_at > JOINT_STATES_TIMEOUT_S
-              and service.clock.now() - service.joints.stamp > JOINT_STATES_TIMEOUT_S):
+              and robot.clock.now() - robot.joints.stamp > JOINT_STATES_TIMEOUT_S):
             raise Interrupted("stale", f"no new joint states for {now - self._stamp_at:.1f} s "
                                        f"(is sim_bridge running?)")
 
@@ -130,21 +143,21 @@ class Motion:
                 max_effort: float = 0.0) -> None:
         """Position targets with velocity feed-forward; max_effort (N m) caps every joint, 0: its limit."""
         velocities = np.zeros(len(names)) if velocities is None else velocities
-        self.service.publish_command(names, positions, velocities, max_effort)
+        self.robot.publish_command(names, positions, velocities, max_effort)
 
     def hold(self) -> None:
         """Stops the joints where they will be when the command lands (measured + v * age)."""
-        states = self.service.joints
+        states = self.robot.joints
         position, velocity, stamp = states.position, states.velocity, states.stamp
-        age = max(0.0, self.service.clock.now() - stamp)
+        age = max(0.0, self.robot.clock.now() - stamp)
         self.command(self.joints, np.array([position[n] + velocity[n] * age for n in self.joints]))
 
     def base_from(self, frame: str) -> Transform:
-        """service.base_from (which waits a little for a stale frame), and past the first
+        """robot.base_from (which waits a little for a stale frame), and past the first
         lookup, a frame gone stale keeps its last value for the rest of the motion (as a
         named frame keeps its last known pose)."""
         try:
-            value = self.service.base_from(frame)
+            value = self.robot.base_from(frame)
         except FrameError:
             if frame in self._frames:
                 return self._frames[frame]
@@ -153,7 +166,7 @@ class Motion:
         return value
 
     def feedback_due(self) -> bool:
-        now = self.service.clock.now()
+        now = self.robot.clock.now()
         if now - self._last_feedback >= FEEDBACK_PERIOD_S:
             self._last_feedback = now
             return True

@@ -19,15 +19,15 @@ import numpy as np
 
 from lcmtypes import arm_motion_feedback_t, safe_move_goal_t, safe_move_result_t
 from pr2_description import ARM_JOINTS
-from services.arm.cartesian import pose_transform
 from services.arm.collision import OBSTACLE_MARGIN, Scene
-from services.arm.joint_motion import follow
 from services.arm.motion import GoalFailed
+from services.arm.playback import follow
+from services.arm.poses import pose_transform
+from services.arm.robot import ArmRobot
 from services.arm.trajectory import check_joints, segment_time, spline_path, wrap
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
-    from services.arm.service import ArmService
 
 ARM_JOINT_NAMES = [*ARM_JOINTS["left"], *ARM_JOINTS["right"]]
 POINT_RESOLUTION_M = 0.02
@@ -40,12 +40,12 @@ PLANNING_BUDGET_S = 5.0       # wall
 SHORTCUT_TRIES = 60
 
 
-def validate(service: "ArmService", goal: safe_move_goal_t) -> str | None:
+def validate(robot: ArmRobot, goal: safe_move_goal_t) -> str | None:
     if goal.n == 0:
         return "the goal names no joints"
     if len(set(goal.name)) != len(goal.name):
         return "the goal names a joint twice"
-    check_joints(dict(zip(goal.name, goal.position)), service.kin.limits, ARM_JOINT_NAMES, "goal")
+    check_joints(dict(zip(goal.name, goal.position)), robot.kin.limits, ARM_JOINT_NAMES, "goal")
     if not math.isfinite(goal.duration) or goal.duration < 0:
         return f"duration must be >= 0 s (0: from the velocity limits), got {goal.duration:g}"
     if goal.point_resolution < 0:
@@ -55,19 +55,19 @@ def validate(service: "ArmService", goal: safe_move_goal_t) -> str | None:
     for index, box in enumerate(goal.boxes):
         if min(box.size) <= 0:
             return f"box {index}: every size must be > 0 m, got {tuple(box.size)}"
-        service.base_from(box.frame)
+        robot.base_from(box.frame)
     if goal.n_points:
-        service.base_from(goal.points_frame)
+        robot.base_from(goal.points_frame)
     return None
 
 
-def _scene(service: "ArmService", goal: safe_move_goal_t, names: list[str]) -> Scene:
-    boxes = [(f"box {i}", service.base_from(box.frame) * pose_transform(box.pose, f"box {i}"),
+def _scene(robot: ArmRobot, goal: safe_move_goal_t, names: list[str]) -> Scene:
+    boxes = [(f"box {i}", robot.base_from(box.frame) * pose_transform(box.pose, f"box {i}"),
               np.array(box.size, dtype=float)) for i, box in enumerate(goal.boxes)]
     points = None
     if goal.n_points:
-        points = service.base_from(goal.points_frame).apply(np.array(goal.points, dtype=float))
-    return service.collision.scene(dict(service.joints.position), names, boxes, points,
+        points = robot.base_from(goal.points_frame).apply(np.array(goal.points, dtype=float))
+    return robot.collision.scene(dict(robot.joints.position), names, boxes, points,
                                    goal.point_resolution or POINT_RESOLUTION_M)
 
 
@@ -145,10 +145,10 @@ def plan(scene: Scene, start: np.ndarray, goal: np.ndarray, lower: np.ndarray, u
     return shortcut(scene, path, rng), "rrt_connect"
 
 
-def execute(service: "ArmService", handle: "ServerGoalHandle") -> safe_move_result_t:
+def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> safe_move_result_t:
     goal: safe_move_goal_t = handle.goal
     names = list(goal.name)
-    limits = service.kin.limits
+    limits = robot.kin.limits
     started = time.monotonic()
 
     def feedback(stage: str, progress: float) -> None:
@@ -156,10 +156,10 @@ def execute(service: "ArmService", handle: "ServerGoalHandle") -> safe_move_resu
         msg.stage, msg.progress, msg.elapsed = stage, progress, motion.elapsed()
         handle.publish_feedback(msg)
 
-    with service.motion(handle, names, "arm/safe_move") as motion:
+    with robot.motion(handle, names, "arm/safe_move") as motion:
         feedback("planning", 0.0)
-        scene = _scene(service, goal, names)
-        start = service.positions(names)
+        scene = _scene(robot, goal, names)
+        start = robot.positions(names)
         target = np.array([s + wrap(g - s) if limits[n].continuous else g
                            for n, s, g in zip(names, start, goal.position)])
         in_contact = scene.contacts(start)

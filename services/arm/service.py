@@ -7,13 +7,8 @@ run-stop is engaged, and the errors of every goal are in words a user can act on
 """
 from __future__ import annotations
 
-import contextlib
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
-import numpy as np
-
-from lcmtypes import joint_command_t
-from pr2_description import BASE_FRAME
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.channels import (
     JOINT_TRAJECTORY,
@@ -26,19 +21,15 @@ from rosco.channels import (
     VELOCITY_PRIORITY,
     ActionSpec,
 )
-from rosco.frames import FrameError, StaleFrameError, Transform, TransformBuffer
+from rosco.frames import FrameError, StaleFrameError
 from rosco.process import ProcessContext
 from services.arm import cartesian, joint_motion, look_at, safe_move, tuck
-from services.arm.collision import CollisionModel
-from services.arm.kinematics import Kinematics
-from services.arm.motion import RUN_STOP_TEXT, GoalFailed, Interrupted, JointArbiter, Motion
+from services.arm.motion import RUN_STOP_TEXT, GoalFailed, Interrupted
+from services.arm.robot import ArmRobot
 from services.arm.trajectory import GoalError
-from services.robot_io import JointStates, RunStop
 
-FRAME_WAIT_S = 1.0        # clock s a goal waits for a frame gone stale before it fails
-
-Validate = Callable[["ArmService", Any], str | None]
-Execute = Callable[["ArmService", ServerGoalHandle], Any]
+Validate = Callable[[ArmRobot, Any], str | None]
+Execute = Callable[[ArmRobot, ServerGoalHandle], Any]
 
 ACTIONS: tuple[tuple[ActionSpec, Validate, Execute], ...] = (
     (JOINT_TRAJECTORY, joint_motion.validate_joint_trajectory, joint_motion.execute_joint_trajectory),
@@ -53,18 +44,12 @@ ACTIONS: tuple[tuple[ActionSpec, Validate, Execute], ...] = (
 
 
 class ArmService:
-    """The robot as the arm actions see it: joint states, run-stop, frames, kinematics, arbiter."""
+    """The arm actions' servers, each validating and running its goals on one ArmRobot."""
 
     def __init__(self, ctx: ProcessContext) -> None:
-        self.ctx, self.clock, self.log = ctx, ctx.clock, ctx.log
-        self.joints = JointStates(ctx.bus, ctx.clock)
-        self.run_stop = RunStop(ctx.bus)
-        self.tf = TransformBuffer(ctx.bus, ctx.clock)
-        self.kin = Kinematics()
-        self.collision = CollisionModel(self.kin)
-        self.arbiter = JointArbiter()
+        self.ctx, self.clock = ctx, ctx.clock
+        self.robot = ArmRobot(ctx)
         self.servers: list[ActionServer] = []
-        self._seq = 0
 
     def start(self) -> "ArmService":
         self.servers = [ActionServer(self.ctx.bus, self.clock, spec, self._runner(execute),
@@ -76,61 +61,15 @@ class ArmService:
         for server in self.servers:
             server.close()
 
-    # -- the robot ------------------------------------------------------------
-    def positions(self, names: list[str]) -> np.ndarray:
-        position = self.joints.position
-        return np.array([position[n] for n in names])
-
-    def publish_command(self, names: list[str], positions: np.ndarray, velocities: np.ndarray,
-                        max_effort: float) -> None:
-        msg = joint_command_t()
-        self._seq += 1
-        msg.header.utime, msg.header.seq = self.clock.now_utime(), self._seq
-        msg.name, msg.n = list(names), len(names)
-        msg.position = [float(v) for v in positions]
-        msg.velocity = [float(v) for v in velocities]
-        limits = self.kin.limits
-        msg.max_effort = [limits[n].effort if max_effort <= 0 else min(max_effort, limits[n].effort)
-                          for n in names]
-        self.ctx.bus.publish("joint_command", msg)
-
-    def base_from(self, frame: str) -> Transform:
-        """base_footprint <- frame now (empty: base_footprint). The robot's own links come from
-        forward kinematics of the joint states (what the controllers use, never stale); every
-        other frame (odom, map, named frames) from tf, waiting up to FRAME_WAIT_S for an edge
-        gone stale (its publisher may only lag on a loaded machine) except in validation."""
-        if not frame or frame == BASE_FRAME:
-            return Transform.identity()
-        if self.kin.has_frame(frame):
-            q = self.kin.configuration(dict(self.joints.position))
-            return Transform.from_matrix(self.kin.frame_pose(self.kin.new_data(), q, frame).homogeneous)
-        return self.tf.lookup(BASE_FRAME, frame, wait_s=FRAME_WAIT_S)
-
-    @contextlib.contextmanager
-    def motion(self, handle: ServerGoalHandle, joints: list[str], label: str) -> Iterator[Motion]:
-        """Claims `joints` for the goal; on a cancel or a failure the joints hold where they are."""
-        motion = Motion(self, handle, joints, label)
-        try:
-            yield motion
-        except Interrupted as stop:
-            if stop.kind in ("cancel", "stale"):
-                motion.hold()
-            raise
-        except Exception:
-            motion.hold()
-            raise
-        finally:
-            motion.close()
-
     # -- actions --------------------------------------------------------------
     def _validator(self, validate: Validate) -> Callable[[Any], str | None]:
         def checked(goal: Any) -> str | None:
-            if self.run_stop.engaged:
+            if self.robot.run_stop.engaged:
                 return f"{RUN_STOP_TEXT}: no new goals until it is released"
-            if self.joints.stamp < 0:
+            if self.robot.joints.stamp < 0:
                 return "no joint states from the robot yet (is sim_bridge running?)"
             try:
-                return validate(self, goal)
+                return validate(self.robot, goal)
             except StaleFrameError:
                 return None   # maybe only a lagging publisher: execute waits for it (base_from)
             except (GoalError, FrameError) as err:
@@ -140,7 +79,7 @@ class ArmService:
     def _runner(self, execute: Execute) -> Callable[[ServerGoalHandle], Any]:
         def run(handle: ServerGoalHandle) -> Any:
             try:
-                return execute(self, handle)
+                return execute(self.robot, handle)
             except Interrupted as stop:
                 if stop.kind in ("cancel", "takeover"):
                     handle.preempted(text=str(stop))

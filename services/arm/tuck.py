@@ -16,14 +16,14 @@ import numpy as np
 
 from lcmtypes import arm_motion_feedback_t, tuck_goal_t, tuck_result_t
 from pr2_description import ARM_JOINTS, TUCK_PRESETS
-from services.arm.joint_motion import follow
 from services.arm.motion import GoalFailed
+from services.arm.playback import follow
+from services.arm.robot import ArmRobot
 from services.arm.trajectory import segment_time, spline_path, wrap
 from services.robot_io import arm_state
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
-    from services.arm.service import ArmService
 
 MOVE_DURATION_S = 2.5        # the PR2 action's default time per waypoint
 SPEED_FRACTION = 0.8         # of the velocity limits, when a waypoint needs more than move_duration
@@ -74,30 +74,30 @@ def plan(left: str, right: str, tuck_left: bool, tuck_right: bool) -> list[Step]
     return steps
 
 
-def validate(service: "ArmService", goal: tuck_goal_t) -> str | None:
+def validate(robot: ArmRobot, goal: tuck_goal_t) -> str | None:
     if goal.move_duration < 0:
         return f"move_duration must be >= 0 s (0: {MOVE_DURATION_S:g} s), got {goal.move_duration:g}"
     return None
 
 
-def _result(service: "ArmService") -> tuck_result_t:
-    positions = dict(service.joints.position)
+def _result(robot: ArmRobot) -> tuck_result_t:
+    positions = dict(robot.joints.position)
     result = tuck_result_t()
     result.left_state, result.right_state = arm_state(positions, "left"), arm_state(positions, "right")
     result.left_tucked, result.right_tucked = result.left_state == "tucked", result.right_state == "tucked"
     return result
 
 
-def execute(service: "ArmService", handle: "ServerGoalHandle") -> tuck_result_t:
+def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> tuck_result_t:
     goal: tuck_goal_t = handle.goal
     move_duration = goal.move_duration or MOVE_DURATION_S
-    before = _result(service)
+    before = _result(robot)
     steps = plan(before.left_state, before.right_state, goal.tuck_left, goal.tuck_right)
-    limits = service.kin.limits
-    with service.motion(handle, ARM_JOINTS["left"] + ARM_JOINTS["right"], "arm/tuck") as motion:
+    limits = robot.kin.limits
+    with robot.motion(handle, ARM_JOINTS["left"] + ARM_JOINTS["right"], "arm/tuck") as motion:
         for index, step in enumerate(steps):
             names = ARM_JOINTS[step.side]
-            start = service.positions(names)
+            start = robot.positions(names)
             max_velocity = np.array([limits[n].velocity for n in names])
             times, rows, previous, t = [], [], start, 0.0
             for preset in step.presets:
@@ -122,8 +122,8 @@ def execute(service: "ArmService", handle: "ServerGoalHandle") -> tuck_result_t:
             try:
                 follow(motion, path, on_feedback=feedback)
             except GoalFailed as failure:
-                raise GoalFailed(f"{failure} while moving the {stage}", _result(service)) from None
-    result = _result(service)
+                raise GoalFailed(f"{failure} while moving the {stage}", _result(robot)) from None
+    result = _result(robot)
     wanted = {side: "tucked" if tucked else "untucked"
               for side, tucked in (("left", goal.tuck_left), ("right", goal.tuck_right))}
     got = {"left": result.left_state, "right": result.right_state}

@@ -9,36 +9,38 @@ from pathlib import Path
 
 import numpy as np
 
+from homes import map_file, site
+from homes.occupancy import OccupancyMap
 from rosco.errors import UserError
 from rosco.process import ProcessContext
-from services.base.occupancy import OccupancyMap, default_map_file
 from services.base.service import BaseService
-from sim_bridge.world import home_spec, start_pose
 
 
 def named_start_pose(home: str, text: str) -> tuple[float, float, float]:
     """x, y (m), yaw (deg) of `text`, read as the simulator reads $ROSCO_START_POSE: the user
     tells the base where they parked the robot."""
-    x, y, yaw = start_pose(home_spec(home), text, f"ROSCO_START_POSE={text!r}")
+    x, y, yaw = site(home).start_pose(text, f"ROSCO_START_POSE={text!r}")
     return x, y, math.degrees(yaw)
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Base navigation: localization, navigate, navigate_refined")
-    parser.add_argument("--home", default="default", help="home whose map to use (sim_bridge/homes/<home>/map.yaml)")
-    parser.add_argument("--map", type=Path, default=None, help="a map YAML instead of the home's")
+    parser.add_argument("--home", default="default",
+                        help="the home served: its site data (homes/<home>/: named poses, map.yaml)")
+    parser.add_argument("--map", type=Path, default=None,
+                        help="an occupancy map (map_server YAML, its PNG beside it) instead of the home's")
     parser.add_argument("--initial-pose", type=float, nargs=3, metavar=("X", "Y", "YAW_DEG"), default=None,
                         help="where odometry started on the map (default: $ROSCO_START_POSE, the pose "
                              "the robot was parked at, else the map's start pose)")
     args = parser.parse_args(argv)
-    if args.initial_pose is None and os.environ.get("ROSCO_START_POSE"):
-        try:
+    try:
+        if args.initial_pose is None and os.environ.get("ROSCO_START_POSE"):
             args.initial_pose = named_start_pose(args.home, os.environ["ROSCO_START_POSE"])
-        except UserError as err:
-            print(f"base: error: {err}", file=sys.stderr)
-            sys.exit(2)
+        grid = OccupancyMap.load(args.map or map_file(args.home))
+    except UserError as err:
+        print(f"base: error: {err}", file=sys.stderr)
+        sys.exit(2)
     ctx = ProcessContext("base")
-    grid = OccupancyMap.load(args.map or default_map_file(args.home))
     if args.initial_pose is not None:
         x, y, yaw_deg = args.initial_pose
         start = np.array([x, y, math.radians(yaw_deg)])

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from homes.occupancy import OccupancyMap
 from services.base import geometry
-from services.base.occupancy import OccupancyMap
 
 INLIER_M = 0.05            # a beam end this close to a mapped surface is explained by the map
 HUBER_M = 0.03

@@ -12,7 +12,7 @@ import numpy as np
 from scipy import ndimage
 from skimage.draw import line
 
-from services.base.occupancy import OccupancyMap
+from homes.occupancy import OccupancyMap
 
 EXPLAINED_M = 0.10      # a return this close to a mapped obstacle is the map's
 MARK_RANGE_M = 3.0      # farther returns are not marked (their angle error is too large)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from services.base.occupancy import OccupancyMap
+from homes.occupancy import OccupancyMap
 
 # reference/pr2.md §3: navigation footprint (base_footprint frame) and padding.
 FOOTPRINT = np.array([(-0.325, -0.325), (-0.325, 0.325), (0.325, 0.325), (0.46, 0.0), (0.325, -0.325)])

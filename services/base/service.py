@@ -14,9 +14,20 @@ import time
 from typing import Callable, Iterator
 
 import numpy as np
-from lcmtypes import (base_pose_t, goal_id_t, laser_scan_t, navigate_feedback_t, navigate_goal_t,
-                      navigate_result_t, odometry_t, pose_t, tf_t, twist_t)
 
+from homes.occupancy import OccupancyMap
+from lcmtypes import (
+    base_pose_t,
+    goal_id_t,
+    laser_scan_t,
+    navigate_feedback_t,
+    navigate_goal_t,
+    navigate_result_t,
+    odometry_t,
+    pose_t,
+    tf_t,
+    twist_t,
+)
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import NAVIGATE, NAVIGATE_REFINED
@@ -25,10 +36,16 @@ from rosco.frames import TF_CHANNEL, FrameError, Transform, TransformBuffer, pub
 from rosco.process import ProcessContext
 from services.base import INITIAL_POSE_CHANNEL, POSE_CHANNEL, geometry
 from services.base.localization import Estimate, Localizer, OdometryHistory, scan_points
-from services.base.motion import (COLLISION_HORIZON_S, Limits, PathFollower, RateLimiter,
-                                  predicted_collision, safe_twist, settle_twist)
+from services.base.motion import (
+    COLLISION_HORIZON_S,
+    Limits,
+    PathFollower,
+    RateLimiter,
+    predicted_collision,
+    safe_twist,
+    settle_twist,
+)
 from services.base.obstacles import ObstacleLayer
-from services.base.occupancy import OccupancyMap
 from services.base.planner import CIRCUMSCRIBED_RADIUS_M, FOOTPRINT_PADDING_M, Costmap, Plan
 from services.robot_io import JointStates, RunStop, arm_state
 

@@ -10,9 +10,8 @@ import math
 import sys
 from pathlib import Path
 
+from homes.deployments import Deployment, DeploymentError, DeploymentStore, Offset, behavior_path, check_tag
 from rosco.errors import UserError
-from services.perception.deployments import (Deployment, DeploymentError, DeploymentStore, Offset,
-                                             behavior_path, check_tag)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -84,8 +83,8 @@ def tag_id(text: str) -> int:
 
 def run_click(args: argparse.Namespace) -> int:
     from rosco.bus import Bus
+    from rosco.clicks import publish_click
     from rosco.clock import Clock
-    from services.perception.clicks import publish_click
 
     xyz = tuple(number(v, f"{axis} (m)") for axis, v in zip("XYZ", args.xyz))
     if not args.frame.strip():

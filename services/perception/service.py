@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from homes.deployments import DeploymentError, DeploymentStore, tag_frame, task_frame_edges
 from lcmtypes import (
     detect_face_goal_t,
     detect_face_result_t,
@@ -47,9 +48,7 @@ from rosco.errors import UserError
 from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
 from rosco.images import decode_depth, decode_rgb
 from rosco.process import ProcessContext
-from services.perception import tag_frame
 from services.perception.cloud import cloud_in_frame, encode_cloud
-from services.perception.deployments import DeploymentError, DeploymentStore, task_frame_edges
 from services.perception.faces import FaceDetector
 from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, reproject_pixels
 

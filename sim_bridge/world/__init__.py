@@ -1,11 +1,20 @@
 """The simulated home: rooms, walls, lights and mechanisms, built in PyBullet from data files.
 
-A home is a folder (`sim_bridge/homes/<name>/home.yaml` plus the files it includes), so
-variants need no code. Each `kind` of mechanism is one module that registers a `Mechanism`
-subclass; `Home` knows mechanisms only through that registry.
+A home's world is a folder (`sim_bridge/worlds/<name>/home.yaml` plus the files it includes),
+so variants need no code. Each `kind` of mechanism is one module that registers a `Mechanism`
+subclass; `Home` knows mechanisms only through that registry. Where the robot may start is
+site data (homes/<name>/site.yaml), not the world's.
 """
-from sim_bridge.world.core import (HOMES_DIR, Home, HomeFileError, Mechanism, MechanismContext,
-                                   Pose, home_spec, mechanism_kinds, register, start_pose)
+from sim_bridge.world.core import (
+                                   WORLDS_DIR,
+                                   Home,
+                                   HomeFileError,
+                                   Mechanism,
+                                   MechanismContext,
+                                   Pose,
+                                   mechanism_kinds,
+                                   register,
+)
 
-__all__ = ["HOMES_DIR", "Home", "HomeFileError", "Mechanism", "MechanismContext", "Pose",
-           "home_spec", "mechanism_kinds", "register", "start_pose"]
+__all__ = ["WORLDS_DIR", "Home", "HomeFileError", "Mechanism", "MechanismContext", "Pose",
+           "mechanism_kinds", "register"]

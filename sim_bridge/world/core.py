@@ -5,7 +5,7 @@ import importlib
 import math
 import pkgutil
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -13,9 +13,10 @@ import numpy as np
 import pybullet as p
 import yaml
 
+from homes import SITE_FILE, Site, load_site, site
 from rosco.errors import UserError
 
-HOMES_DIR = Path(__file__).resolve().parents[1] / "homes"
+WORLDS_DIR = Path(__file__).resolve().parents[1] / "worlds"
 HOME_FORMAT = 1
 WALL_HEIGHT_M = 2.4
 WALL_THICKNESS_M = 0.1
@@ -130,7 +131,11 @@ def mechanism_kinds() -> dict[str, type[Mechanism]]:
 
 
 class Home:
-    """A home built in a PyBullet client from `homes/<name>/home.yaml`."""
+    """A home built in a PyBullet client from `worlds/<name>/home.yaml`.
+
+    Its site data (homes.Site: named and default start poses, start regions) is the home's of
+    the same name, or, for a home.yaml given by path, the site.yaml beside it if there is one.
+    """
 
     def __init__(self, client: int, name_or_path: str | Path = "default", seed: int = 0) -> None:
         self.client = client
@@ -141,6 +146,7 @@ class Home:
             raise HomeFileError(f"{self.file}: field 'format' must be {HOME_FORMAT}, "
                                 f"got {self.spec.get('format')!r}")
         self.name = str(self.spec.get("name", self.file.parent.name))
+        self.site = _site_of(name_or_path, self.file, self.name)
         self.rooms = [Room(r["name"], tuple(float(v) for v in r["bounds"]), bool(r.get("light_on", True)))
                       for r in self.spec.get("rooms", [])]
         self.mechanisms: dict[str, Mechanism] = {}
@@ -231,27 +237,11 @@ class Home:
         return truth
 
 
-def home_spec(name_or_path: str | Path) -> dict[str, Any]:
-    """The home's home.yaml as data, without building anything (for processes that only read it)."""
-    return _load_yaml(_home_file(name_or_path))
-
-
-def start_pose(spec: dict[str, Any], text: str | None, given_as: str) -> tuple[float, float, float]:
-    """Where the robot starts, (x, y, yaw in rad): the home's default (text None), one of its
-    named poses (robot_start.poses) or "x,y,yaw_deg". The simulator and the base both read it
-    so, from --start-pose or $ROSCO_START_POSE; `given_as` is how the user gave it, for the error."""
-    starts = spec.get("robot_start", {})
-    named = starts.get("poses", {})
-    if text is None or text in named:
-        chosen = named[text] if text is not None else starts.get("default", {"xyz": [0, 0, 0]})
-        return (float(chosen["xyz"][0]), float(chosen["xyz"][1]),
-                math.radians(float(chosen.get("rpy_deg", [0, 0, 0])[2])))
-    try:
-        x, y, yaw_deg = (float(v) for v in text.split(","))
-    except ValueError:
-        raise UserError(f"{given_as}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of home "
-                        f"'{spec.get('name', '?')}': {', '.join(sorted(named)) or 'it names none'}") from None
-    return x, y, math.radians(yaw_deg)
+def _site_of(name_or_path: str | Path, file: Path, name: str) -> Site:
+    if Path(name_or_path).suffix not in (".yaml", ".yml"):
+        return site(str(name_or_path))
+    beside = file.parent / SITE_FILE
+    return load_site(beside) if beside.is_file() else Site(name=name)
 
 
 def _home_file(name_or_path: str | Path) -> Path:
@@ -260,9 +250,9 @@ def _home_file(name_or_path: str | Path) -> Path:
         if not path.is_file():
             raise HomeFileError(f"home file {path} does not exist")
         return path
-    folder = HOMES_DIR / str(name_or_path)
+    folder = WORLDS_DIR / str(name_or_path)
     if not (folder / "home.yaml").is_file():
-        known = sorted(d.name for d in HOMES_DIR.iterdir() if (d / "home.yaml").is_file())
+        known = sorted(d.name for d in WORLDS_DIR.iterdir() if (d / "home.yaml").is_file())
         raise HomeFileError(f"no home named '{name_or_path}'; known homes: {', '.join(known)}")
     return folder / "home.yaml"
 

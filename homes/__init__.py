@@ -1,0 +1,106 @@
+"""Site data: the homes the robot serves, apart from any simulator.
+
+A home's folder here holds what a robot in that home is configured with: its occupancy map
+(`map.yaml` + `map.png`, map_server's format), where it may be parked or started
+(`site.yaml`), and the deployments it ships with (`deployments.yaml`). The simulated world of
+the same home (walls, mechanisms, people) is sim_bridge's; it is only one user of these files.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from rosco.errors import UserError
+from rosco.yamlfile import load
+
+HOMES_DIR = Path(__file__).resolve().parent
+SITE_FILE, MAP_FILE, DEPLOYMENTS_FILE = "site.yaml", "map.yaml", "deployments.yaml"
+
+
+class SiteFileError(UserError):
+    """A site file that cannot be used; the message names the file and the field."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class NamedPose(_Strict):
+    """A parking pose on the map: xyz in metres, rpy in degrees, an optional head pan/tilt."""
+
+    xyz: tuple[float, float, float]
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    head_deg: tuple[float, float] | None = None
+
+    @property
+    def xy_yaw(self) -> tuple[float, float, float]:
+        return self.xyz[0], self.xyz[1], math.radians(self.rpy_deg[2])
+
+
+class RobotStart(_Strict):
+    default: NamedPose = NamedPose(xyz=(0.0, 0.0, 0.0))
+    poses: dict[str, NamedPose] = Field(default_factory=dict)
+    regions: dict[str, tuple[float, float, float, float]] = Field(default_factory=dict)  # x0, y0, x1, y1
+
+
+class Site(_Strict):
+    """site.yaml: where the robot may be parked (named poses) and where random starts are drawn."""
+
+    format: Literal[1] = 1
+    name: str
+    robot_start: RobotStart = RobotStart()
+
+    def start_pose(self, text: str | None, given_as: str) -> tuple[float, float, float]:
+        """(x, y, yaw rad) of the default (text None), a named pose, or "x,y,yaw_deg".
+
+        The simulator and the base both read a start pose so (from --start-pose or
+        $ROSCO_START_POSE); `given_as` is how the user gave it, for the error.
+        """
+        named = self.robot_start.poses
+        if text is None:
+            return self.robot_start.default.xy_yaw
+        if text in named:
+            return named[text].xy_yaw
+        try:
+            x, y, yaw_deg = (float(v) for v in text.split(","))
+        except ValueError:
+            raise UserError(f"{given_as}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of home "
+                            f"'{self.name}': {', '.join(sorted(named)) or 'it names none'}") from None
+        return x, y, math.radians(yaw_deg)
+
+
+def home_folder(name: str) -> Path:
+    """The site folder of a home named `name`; a clear error listing the known homes."""
+    folder = HOMES_DIR / name
+    if "/" in name or name.startswith(".") or not (folder / SITE_FILE).is_file():
+        known = sorted(d.name for d in HOMES_DIR.iterdir() if (d / SITE_FILE).is_file())
+        raise SiteFileError(f"no home named '{name}'; known homes: {', '.join(known)}")
+    return folder
+
+
+def load_site(path: Path) -> Site:
+    """A site.yaml, checked: every problem names the file and the field."""
+    data = load(path)
+    try:
+        return Site.model_validate(data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        field = ".".join(str(part) for part in first["loc"])
+        raise SiteFileError(f"{path}: field '{field}': {first['msg']}; fix it in the file") from None
+
+
+def site(name: str) -> Site:
+    return load_site(home_folder(name) / SITE_FILE)
+
+
+def map_file(name: str) -> Path:
+    """The home's occupancy map (map_server YAML; its PNG beside it)."""
+    return home_folder(name) / MAP_FILE
+
+
+def deployments_seed(name: str) -> Path:
+    """The deployments a home ships with, imported into its store on first use."""
+    return home_folder(name) / DEPLOYMENTS_FILE

@@ -12,7 +12,7 @@ import lcmtypes
 class tactile_t(object):
     """
     Fingertip pressure arrays of one gripper: 22 cells per fingertip, in the
-    reference layout of reference/pr2.md.
+    layout of docs/pr2.md §Fingertip pressure.
     """
 
     __slots__ = ["header", "side", "left_finger", "right_finger"]

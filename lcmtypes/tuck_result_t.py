@@ -8,7 +8,7 @@ from io import BytesIO
 import struct
 
 class tuck_result_t(object):
-    """ left_state / right_state: "tucked", "untucked" or "other" (reference/pr2.md §5 rule). """
+    """ left_state / right_state: "tucked", "untucked" or "other" (docs/pr2.md §Tuck presets rule). """
 
     __slots__ = ["left_tucked", "right_tucked", "left_state", "right_state"]
 

@@ -133,7 +133,7 @@ def _preset(prefix: str, values: tuple[float, ...]) -> dict[str, float]:
     return dict(zip(ARM_JOINTS[side], values, strict=True))
 
 
-# docs/pr2.md (pr2_tuck_arms_action): shoulder pan to wrist roll. All lie within the hard
+# docs/pr2.md §Tuck presets (pr2_tuck_arms_action): shoulder pan to wrist roll. All lie within the hard
 # limits; a few lie just outside the soft limits, so clamp commands to the hard limits only.
 TUCK_PRESETS: dict[str, dict[str, float]] = {
     "l_arm_tucked": _preset("l", (0.06024, 1.248526, 1.789070, -1.683386, -1.7343417, -0.0962141, -0.0864407)),
@@ -145,7 +145,7 @@ TUCK_PRESETS: dict[str, dict[str, float]] = {
 }
 
 
-# ---- Fingertip pressure arrays (docs/pr2.md) -----------------------------------------------
+# ---- Fingertip pressure arrays (docs/pr2.md §Fingertip pressure, §Model) -----------------------------------------------
 # 22 cells per fingertip, in the frame of the *l* fingertip link (x along the finger, -y is the
 # grasping face). The r fingertip is the mirror image: negate y and z (see `fingertip_cells`).
 # Geometry of the primitive fingertip box (pr2.urdf): x -0.026..0.031, y -0.015..0.007,

@@ -1,14 +1,14 @@
 <?xml version="1.0"?>
 <!--
   Willow Garage PR2, simplified for PyBullet and Pinocchio (ROSCo-LCM).
-  Written from /work/shared/reference/pr2.md (pr2_description 1.13.1 figures); primitive shapes only.
+  Written from the figures in docs/pr2.md (pr2_description 1.13.1); primitive shapes only.
 
   Kept as in the reference: joint names, parent/child links, origins, axes, position limits,
   velocity limits (already x0.6 VELOCITY_LIMIT_SCALE), effort limits, damping, link masses and CoMs.
   Inertias are those of the primitive shapes. Every link has an <inertial> so that PyBullet keeps
   it as its own link (frames such as the tool and optical frames must be addressable).
 
-  Simplifications (see README.md next to this file):
+  Simplifications (docs/pr2.md §Model):
   - No casters or wheels: the simulator moves the whole base (holonomic x, y, yaw). Their mass
     (4 x 3.473082 + 8 x 0.44036 = 17.415 kg) is booked on base_link, so the total stays near the
     URDF sum. The base box (0.65 x 0.65 x 0.23, the URDF's own base_size) has its bottom at

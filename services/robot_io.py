@@ -14,7 +14,7 @@ from pr2_description import ARM_JOINTS, TUCK_PRESETS
 from rosco.bus import Bus
 from rosco.clock import Clock
 
-# reference/pr2.md §5: the tuck action's classification thresholds (sum of |wrapped error|).
+# docs/pr2.md §Tuck presets: the tuck action's classification thresholds (sum of |wrapped error|).
 TUCKED_WITHIN_RAD = 0.1
 UNTUCKED_WITHIN_RAD = 0.3
 

@@ -18,13 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-# reference/pr2.md §3: deployed base controller limits and command timeout.
+# docs/pr2.md §Base: deployed base controller limits and command timeout.
 MAX_LINEAR_MPS = 1.0
 MAX_ANGULAR_RPS = 2.0
 LINEAR_ACCEL_MPS2 = 2.0
 ANGULAR_ACCEL_RPS2 = 2.0
 WATCHDOG_S = 0.2
-# A commanded stop brakes with the wheels' full force, reference/pr2.md §3: 8 driven wheels x 7 N·m
+# A commanded stop brakes with the wheels' full force, docs/pr2.md §Base: 8 driven wheels x 7 N·m
 # (their effort limit) / 0.0748 m radius = 749 N, over the 263 kg of pr2_description/pr2.urdf.
 # Not more: it is what the motors can do, and the PR2 (centre of mass 0.45 m up, wheels
 # 0.22 m from the centre) would tip forward above about 5 m/s².

@@ -41,7 +41,7 @@ class CameraModel:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
 
-# The PR2 head Kinect's default (uncalibrated) intrinsics, reference/pr2.md §7a.
+# The PR2 head Kinect's default (uncalibrated) intrinsics, docs/pr2.md §Head camera.
 HEAD_RGBD = CameraModel("head_rgbd", 640, 480, 525.0, 525.0, 319.5, 239.5)
 # Twice the resolution in the same optical frame, so its pixels register to the depth image.
 HEAD_HIRES = CameraModel("head_hires", 1280, 960, 1050.0, 1050.0, 639.5, 479.5)

@@ -1,7 +1,7 @@
 """The PR2 grippers: gap commands with a maximum effort, and their sensors.
 
 Fingertip pressure comes from the contact forces on each fingertip, spread over the 22
-cells of the reference layout, on top of a per-cell baseline and noise (a real array never
+cells of the layout in docs/pr2.md §Fingertip pressure, on top of a per-cell baseline and noise (a real array never
 reads zero). The accelerometer measures the palm's proper acceleration (gravity included)
 in the palm frame, so a bump or a tug shows in it.
 """

@@ -1,4 +1,4 @@
-"""The PR2 model: PyBullet and Pinocchio agree on it, and it matches reference/pr2.md."""
+"""The PR2 model: PyBullet and Pinocchio agree on it, and it matches docs/pr2.md."""
 from __future__ import annotations
 
 import math
@@ -258,7 +258,7 @@ def test_robot_holds_its_poses_under_gravity_with_the_effort_limits() -> None:
 
 def test_an_outstretched_arm_needs_the_counterbalance() -> None:
     """The PR2's shoulder lift is spring-counterbalanced; the 30 N·m motor alone cannot hold the arm
-    out horizontally, so the simulator must compensate arm gravity to reach at the reference's figures."""
+    out horizontally, so the simulator must compensate arm gravity to reach at the figures of docs/pr2.md §Arms."""
     model = pinocchio.buildModelFromUrdf(str(PR2_URDF))
     gravity = pinocchio.computeGeneralizedGravity(model, model.createData(), pinocchio.neutral(model))
     shoulder_lift = model.joints[model.getJointId("l_shoulder_lift_joint")].idx_v
@@ -266,7 +266,7 @@ def test_an_outstretched_arm_needs_the_counterbalance() -> None:
 
 
 def test_base_laser_plane_is_clear_of_the_robot(fixed_robot: PR2Body) -> None:
-    """The base laser (±2.2689 rad, reference §7b) sees past the robot's own body in its usual poses."""
+    """The base laser (±2.2689 rad, docs/pr2.md §Base laser) sees past the robot's own body in its usual poses."""
     angles = np.linspace(-2.2689, 2.2689, 640)
     for pose in ({}, TUCK_PRESETS["l_arm_tucked"] | TUCK_PRESETS["r_arm_tucked"],
                  TUCK_PRESETS["l_arm_untucked"] | TUCK_PRESETS["r_arm_untucked"]):
@@ -278,7 +278,7 @@ def test_base_laser_plane_is_clear_of_the_robot(fixed_robot: PR2Body) -> None:
 
 
 def test_head_camera_does_not_see_its_own_head(fixed_robot: PR2Body) -> None:
-    """With the reference's 640 × 480, fy 525 pinhole, the Kinect's view is free of the robot at the zero pose."""
+    """With the 640 × 480, fy 525 pinhole, the Kinect's view is free of the robot at the zero pose."""
     fixed_robot.reset_joints({name: 0.0 for name in fixed_robot.movable_joints})
     eye, rotation = _link_pose(fixed_robot, HEAD_CAMERA_FRAME)
     view = p.computeViewMatrix(eye, eye + rotation[:, 2], -rotation[:, 1], physicsClientId=fixed_robot.client)

@@ -1,6 +1,6 @@
 """arm/tuck: tuck or untuck each arm with the PR2 tuck action's presets and safe ordering.
 
-The order is that of pr2_tuck_arms_action (reference/pr2.md §5): whenever the left arm has
+The order is that of pr2_tuck_arms_action (docs/pr2.md §Tuck presets): whenever the left arm has
 to move, the right arm first lifts out of the way (r_arm_up_traj); the left arm passes
 through l_arm_untucked to clear the body; the right arm tucks and untucks through
 r_arm_approach. Each waypoint takes `move_duration` (2.5 s by default), longer where the

@@ -18,7 +18,7 @@ from skimage.measure import points_in_poly
 from services.base import geometry
 from services.base.planner import CIRCUMSCRIBED_RADIUS_M, FOOTPRINT, FOOTPRINT_PADDING_M
 
-# reference/middleware.md: navigation runs slower than the base allows (0.55 m/s, 1.0 rad/s).
+# docs/pr2.md §Navigation: navigation runs slower than the base allows (0.55 m/s, 1.0 rad/s).
 NAV_SPEED_MPS = 0.5
 NAV_TURN_RPS = 1.0
 NAV_ACCEL_MPS2 = 1.0

@@ -17,7 +17,7 @@ from scipy import ndimage
 
 from homes.occupancy import OccupancyMap
 
-# reference/pr2.md §3: navigation footprint (base_footprint frame) and padding.
+# docs/pr2.md §Navigation: navigation footprint (base_footprint frame) and padding.
 FOOTPRINT = np.array([(-0.325, -0.325), (-0.325, 0.325), (0.325, 0.325), (0.46, 0.0), (0.325, -0.325)])
 FOOTPRINT_PADDING_M = 0.015
 INSCRIBED_RADIUS_M = 0.325

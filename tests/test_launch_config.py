@@ -36,7 +36,7 @@ BAD_FILES = {
         name: t
         processes:
           - cmd: [sleep, "1000"]
-        """, 3, "#1", "name", "give every process a name"),
+        """, 3, "#1", "name", "is missing; give a name for every process"),
     "module and cmd": ("""
         name: t
         processes:

@@ -1,32 +1,31 @@
 """Launch files: YAML describing a process set, checked completely before anything starts.
 
 Every problem becomes one line `FILE:LINE: process 'NAME': field 'FIELD': what is wrong; what
-to do`, so a user can fix a file in one pass. Line numbers come from the YAML nodes (a
-SafeLoader subclass records where every key and list item sits); loading stays safe-only.
+to do`, so a user can fix a file in one pass. The file is read by rosco.yamlfile (safe,
+bounded, duplicate keys refused) and validated by the LaunchFile model through rosco.schema;
+`json_schema(LaunchFile)` documents the format.
 """
 from __future__ import annotations
 
-import difflib
 import importlib.util
 import os
 import re
 import shlex
 import shutil
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Annotated, Any
 
-import yaml
+from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
 
+from rosco import yamlfile
 from rosco.errors import UserError
-from rosco.yamlfile import LineDict, LineList, LineLoader, yaml_problem
+from rosco.schema import FieldError, FiniteFloat, Loc, Place, SchemaError, StrictModel, line_of, validate
 
 EMBEDDED_DIR = Path(__file__).resolve().parent
-TOP_FIELDS = ("name", "lcm_url", "shutdown_timeout", "processes")
-PROCESS_FIELDS = ("name", "module", "cmd", "args", "env", "respawn", "respawn_delay",
-                  "max_respawns", "required", "cwd")
 DEFAULT_SHUTDOWN_TIMEOUT_S = 5.0
 DEFAULT_RESPAWN_DELAY_S = 1.0
 DEFAULT_MAX_RESPAWNS = 3
@@ -34,14 +33,11 @@ DEFAULT_MAX_RESPAWNS = 3
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _MODULE_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 _ENV_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_EXPECT = "a launch set: a mapping with a 'name' and a list of 'processes'"
 
 
-class LaunchFileError(UserError):
+class LaunchFileError(SchemaError):
     """All the problems of one launch file; each is a self-contained line."""
-
-    def __init__(self, problems: list[str]) -> None:
-        self.problems = problems
-        super().__init__("\n".join(problems))
 
 
 @dataclass(frozen=True)
@@ -103,35 +99,61 @@ def load_launch_set(name_or_path: str | Path, check_modules: bool = True) -> Lau
     """Reads and validates a launch file; raises LaunchFileError listing every problem."""
     path = find_launch_file(name_or_path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise UserError(f"{path}: cannot read the launch file: {err}") from err
-    try:
-        data = yaml.load(text, Loader=LineLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as err:
-        raise LaunchFileError([yaml_problem(path, err)]) from err
-    return _Checker(path, check_modules).launch_set(data)
+        data = yamlfile.load(path, expect=_EXPECT)
+        launch_file = validate(LaunchFile, data, path, context={"check_modules": check_modules},
+                               place=_process_place(data))
+    except (yamlfile.YamlFileError, SchemaError) as err:
+        raise LaunchFileError(err.problems) from None
+    return LaunchSet(name=launch_file.name, source=path, lcm_url=launch_file.lcm_url,
+                     shutdown_timeout=launch_file.shutdown_timeout,
+                     processes=tuple(process.spec() for process in launch_file.processes))
 
 
-# --- validation ------------------------------------------------------------------------------
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _kind(value: Any) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return "text" if isinstance(value, str) else f"the value {value!r}"
+def _process_place(data: Any) -> Place:
+    """Names a process by its name when it has a good one, else by its position (#1)."""
+    def place(loc: Loc) -> str | None:
+        if len(loc) != 2 or loc[0] != "processes" or not isinstance(loc[1], int):
+            return None
+        item = data["processes"][loc[1]]
+        name = item.get("name") if isinstance(item, dict) else None
+        good = isinstance(name, str) and _NAME_RE.match(name)
+        return f"process '{name}'" if good else f"process #{loc[1] + 1}"
+    return place
 
 
-def _scalar_text(value: Any) -> str | None:
-    """Strings and numbers as text (YAML reads `10` as an int); None for anything else."""
+# --- the format ------------------------------------------------------------------------------
+
+def _name(value: Any) -> str:
+    if not isinstance(value, str) or not _NAME_RE.match(value):
+        raise ValueError(f"must be a word of letters, digits, '_', '-' or '.' (it names log "
+                         f"files), got {value!r}")
+    return value
+
+
+def _word(value: Any) -> str:
+    """Text, or a number as text (YAML reads `10` as an int)."""
     if isinstance(value, str):
         return value
-    return str(value) if _is_number(value) else None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return str(value)
+    raise ValueError(f"must be text or a number, got {value!r}; quote it")
+
+
+def _env_name(value: Any) -> Any:
+    """Checks names; other keys go on to the strict text check ("must be text")."""
+    if not isinstance(value, str):
+        return value
+    if not _ENV_NAME_RE.match(value):
+        raise ValueError(f"{value!r} is not a valid variable name (letters, digits, '_')")
+    if value == "LCM_DEFAULT_URL":
+        raise ValueError("LCM_DEFAULT_URL is set for the whole set; use the top-level 'lcm_url' "
+                         "(or --lcm-url) instead")
+    return value
+
+
+Name = Annotated[str, BeforeValidator(_name)]
+Word = Annotated[str, BeforeValidator(_word)]
+EnvName = Annotated[str, BeforeValidator(_env_name)]
 
 
 @contextmanager
@@ -152,259 +174,137 @@ def _module_findable(module: str, cwd: Path) -> bool:
             return False
 
 
-class _Checker:
-    """Walks the loaded YAML once, collecting every problem before giving up."""
+class ProcessFile(StrictModel):
+    """One entry of `processes`. Fields are checked in this order: cwd and env come before
+    module and cmd, which are looked up from them."""
 
-    def __init__(self, path: Path, check_modules: bool) -> None:
-        self.path = path
-        self.check_modules = check_modules
-        self._problems: list[tuple[int, str]] = []
+    name: Name = Field(description="a name for every process (letters, digits, '_', '-', '.')")
+    cwd: Path | None = Field(None, description="the directory the process runs in (relative "
+                                               "paths start at the launch file's folder)")
+    env: dict[EnvName, Word] = Field(default_factory=dict,
+                                     description="a mapping of variable names to values")
+    module: str | None = Field(None, description="a Python module to run with python -m")
+    cmd: list[str] | None = Field(None, description="a command line (text) or a list of words")
+    args: list[Word] = Field(default_factory=list,
+                             description="a list of words, such as [--rate, '10']")
+    respawn: bool = Field(False, description="true to restart the process when it exits")
+    respawn_delay: FiniteFloat = Field(DEFAULT_RESPAWN_DELAY_S, ge=0,
+                                       description="the seconds to wait before a restart")
+    max_respawns: int = Field(DEFAULT_MAX_RESPAWNS, description="the restarts allowed: a whole "
+                              "number >= 0, or -1 for unlimited")
+    required: bool = Field(False, description="true to stop the whole set when this process "
+                                              "exits")
 
-    @property
-    def problems(self) -> list[str]:
-        """In file order, so they read top to bottom like the file."""
-        return [text for _, text in sorted(self._problems, key=lambda p: p[0])]
-
-    def problem(self, line: int, what: str, process: str | None = None,
-                field_name: str | None = None) -> None:
-        where = f"{self.path}:{line}:"
-        if process:
-            where += f" process {process}:"
-        if field_name:
-            where += f" field '{field_name}':"
-        self._problems.append((line, f"{where} {what}"))
-
-    def launch_set(self, data: Any) -> LaunchSet:
-        if data is None:
-            raise LaunchFileError([f"{self.path}:1: the launch file is empty; give it a 'name' "
-                                   f"and a list of 'processes'"])
-        if not isinstance(data, LineDict):
-            raise LaunchFileError([f"{self.path}:1: a launch file is a mapping with 'name' and "
-                                   f"'processes', not {_kind(data)}"])
-        self.unknown_and_duplicate_keys(data, TOP_FIELDS, None)
-        name = self.name_field(data, None, "the launch set", data.line)
-        lcm_url = data.get("lcm_url")
-        if lcm_url is not None and not (isinstance(lcm_url, str) and "://" in lcm_url):
-            self.problem(data.key_lines["lcm_url"], f"must be an LCM URL such as "
-                         f"'udpm://239.255.76.67:7667?ttl=0', got {lcm_url!r}", None, "lcm_url")
-            lcm_url = None
-        timeout = self.number(data, "shutdown_timeout", DEFAULT_SHUTDOWN_TIMEOUT_S, None,
-                              positive=True, hint="the seconds to wait for processes to stop")
-        processes = self.processes(data)
-        if self.problems:
-            raise LaunchFileError(self.problems)
-        return LaunchSet(name=name or "", source=self.path, processes=tuple(processes),
-                         lcm_url=lcm_url, shutdown_timeout=timeout)
-
-    def unknown_and_duplicate_keys(self, mapping: LineDict, allowed: tuple[str, ...],
-                                   process: str | None) -> None:
-        for key, line in mapping.duplicates:
-            self.problem(line, "appears twice in the same mapping; keep only one", process, str(key))
-        for key in mapping:
-            if key in allowed:
-                continue
-            close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-            advice = f"did you mean '{close[0]}'?" if close else f"allowed fields: {', '.join(allowed)}"
-            self.problem(mapping.key_lines[key], f"unknown field; {advice}", process, str(key))
-
-    def name_field(self, mapping: LineDict, process: str | None, what: str,
-                   line: int) -> str | None:
-        if "name" not in mapping:
-            self.problem(line, f"is missing; give {what} a name (letters, digits, '_', '-', '.')",
-                         process, "name")
-            return None
-        value = mapping["name"]
-        if not isinstance(value, str) or not _NAME_RE.match(value):
-            self.problem(mapping.key_lines["name"], f"must be a word of letters, digits, '_', '-' or "
-                         f"'.' (it names log files), got {value!r}", process, "name")
-            return None
-        return value
-
-    def number(self, mapping: LineDict, key: str, default: float, process: str | None,
-               positive: bool, hint: str) -> float:
-        if key not in mapping:
-            return default
-        value = mapping[key]
-        bound = "> 0" if positive else ">= 0"
-        if not _is_number(value) or (value <= 0 if positive else value < 0):
-            self.problem(mapping.key_lines[key], f"must be a number {bound}, got {value!r}; set it "
-                         f"to {hint}", process, key)
-            return default
-        return float(value)
-
-    def boolean(self, mapping: LineDict, key: str, process: str) -> bool:
-        value = mapping.get(key, False)
-        if not isinstance(value, bool):
-            self.problem(mapping.key_lines[key], f"must be true or false, got {value!r}", process, key)
-            return False
-        return value
-
-    def processes(self, data: LineDict) -> list[ProcessSpec]:
-        if "processes" not in data:
-            self.problem(data.line, "is missing; list the processes to start", None, "processes")
-            return []
-        items = data["processes"]
-        line = data.key_lines["processes"]
-        if not isinstance(items, LineList) or not items:
-            self.problem(line, "must be a non-empty list of processes, each a mapping with a 'name' "
-                         "and a 'module' or a 'cmd'", None, "processes")
-            return []
-        specs: list[ProcessSpec] = []
-        first_line: dict[str, int] = {}
-        for index, (item, item_line) in enumerate(zip(items, items.item_lines), start=1):
-            label = f"#{index}"
-            if not isinstance(item, LineDict):
-                self.problem(item_line, f"must be a mapping with 'name' and 'module' or 'cmd', got "
-                             f"{item!r}", label)
-                continue
-            name, spec = self.process(item, label)
-            if name in first_line:
-                self.problem(item.key_lines["name"], f"'{name}' is already the name of the "
-                             f"process at line {first_line[name]}; give each process its own "
-                             f"name", f"'{name}'", "name")
-            elif name is not None:
-                first_line[name] = item.line
-            if spec is not None:
-                specs.append(spec)
-        return specs
-
-    def process(self, item: LineDict, label: str) -> tuple[str | None, ProcessSpec | None]:
-        """The process's name (for duplicate checks) and its spec, None if it has problems."""
-        before = len(self._problems)
-        name = self.name_field(item, label, "every process", item.line)
-        who = f"'{name}'" if name else label
-        self.unknown_and_duplicate_keys(item, PROCESS_FIELDS, who)
-        cwd = self.cwd(item, who)
-        module, cmd = self.command(item, who, cwd)
-        args = self.text_list(item, "args", who)
-        env = self.env(item, who)
-        respawn = self.boolean(item, "respawn", who)
-        required = self.boolean(item, "required", who)
-        if respawn and required:
-            self.problem(item.key_lines["required"], "a process cannot be both required and "
-                         "respawned: required stops the set when it exits; choose one", who,
-                         "required")
-        delay = self.number(item, "respawn_delay", DEFAULT_RESPAWN_DELAY_S, who, positive=False,
-                            hint="the seconds to wait before a restart")
-        max_respawns = item.get("max_respawns", DEFAULT_MAX_RESPAWNS)
-        if not isinstance(max_respawns, int) or isinstance(max_respawns, bool) or max_respawns < -1:
-            self.problem(item.key_lines["max_respawns"], f"must be a whole number >= 0, or -1 for "
-                         f"unlimited restarts, got {max_respawns!r}", who, "max_respawns")
-            max_respawns = DEFAULT_MAX_RESPAWNS
-        if len(self._problems) > before or name is None:
-            return name, None
-        return name, ProcessSpec(name=name, module=module, cmd=cmd, args=args, env=env, respawn=respawn,
-                           respawn_delay=delay, max_respawns=max_respawns, required=required,
-                           cwd=cwd if "cwd" in item else None, line=item.line)
-
-    def cwd(self, item: LineDict, who: str) -> Path:
-        """The directory the process runs in; relative paths start at the launch file."""
-        if "cwd" not in item:
-            return Path.cwd()
-        value = item["cwd"]
+    @field_validator("cwd", mode="before")
+    @classmethod
+    def _directory(cls, value: Any, info: ValidationInfo) -> Path:
         if not isinstance(value, str) or not value:
-            self.problem(item.key_lines["cwd"], f"must be a directory path, got {value!r}", who, "cwd")
-            return Path.cwd()
-        cwd = (self.path.parent / Path(value).expanduser()).resolve()
+            raise ValueError(f"must be a directory path, got {value!r}")
+        cwd = (info.context["source"].parent / Path(value).expanduser()).resolve()
         if not cwd.is_dir():
-            self.problem(item.key_lines["cwd"], f"directory {cwd} does not exist; create it or fix "
-                         f"the path (relative paths start at the launch file's folder)", who, "cwd")
+            raise ValueError(f"directory {cwd} does not exist; create it or fix the path "
+                             f"(relative paths start at the launch file's folder)")
         return cwd
 
-    def command(self, item: LineDict, who: str,
-                cwd: Path) -> tuple[str | None, tuple[str, ...] | None]:
-        has_module, has_cmd = "module" in item, "cmd" in item
-        if has_module and has_cmd:
-            self.problem(item.key_lines["cmd"], "give either 'module' (a Python module to run with "
-                         "python -m) or 'cmd' (a command line), not both", who, "cmd")
-            return None, None
-        if not has_module and not has_cmd:
-            self.problem(item.line, "is missing; give 'module' (a Python module to run with "
-                         "python -m) or 'cmd' (a command line)", who, "module")
-            return None, None
-        if has_module:
-            return self.module(item, who, cwd), None
-        return None, self.cmd(item, who, cwd)
-
-    def module(self, item: LineDict, who: str, cwd: Path) -> str | None:
-        value, line = item["module"], item.key_lines["module"]
-        if not isinstance(value, str) or not _MODULE_RE.match(value):
-            self.problem(line, f"must be a dotted Python module name such as "
-                         f"'services.diagnostics', got {value!r}", who, "module")
+    @field_validator("module")
+    @classmethod
+    def _findable(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is None:
             return None
-        if self.check_modules and not _module_findable(value, cwd):
-            self.problem(line, f"Python module '{value}' cannot be found from {cwd}; check the "
-                         f"spelling, install the package or set 'cwd'", who, "module")
+        if not _MODULE_RE.match(value):
+            raise ValueError(f"must be a dotted Python module name such as "
+                             f"'services.diagnostics', got {value!r}")
+        cwd = info.data.get("cwd") or Path.cwd()
+        if info.context.get("check_modules", True) and not _module_findable(value, cwd):
+            raise ValueError(f"Python module '{value}' cannot be found from {cwd}; check the "
+                             f"spelling, install the package or set 'cwd'")
         return value
 
-    def cmd(self, item: LineDict, who: str, cwd: Path) -> tuple[str, ...] | None:
-        value, line = item["cmd"], item.key_lines["cmd"]
+    @field_validator("cmd", mode="before")
+    @classmethod
+    def _command_line(cls, value: Any, info: ValidationInfo) -> list[str] | None:
+        if value is None:
+            return None
         if isinstance(value, str):
             try:
                 argv = shlex.split(value)
             except ValueError as err:
-                self.problem(line, f"cannot be split into words ({err}); check the quotes", who, "cmd")
-                return None
-        elif isinstance(value, LineList):
-            argv = self.text_list(item, "cmd", who)
-            if argv is None:
-                return None
+                raise ValueError(f"cannot be split into words ({err}); check the quotes") from None
+        elif isinstance(value, list):
+            argv = []
+            for index, item in enumerate(value):
+                try:
+                    argv.append(_word(item))
+                except ValueError as err:
+                    raise FieldError(f"every item {err}", index) from None
         else:
-            self.problem(line, f"must be a command line (text) or a list of words, got {value!r}",
-                         who, "cmd")
-            return None
+            raise ValueError(  # noqa: TRY004 - pydantic reports only ValueErrors as problems
+                f"must be a command line (text) or a list of words, got {value!r}")
         if not argv:
-            self.problem(line, "is empty; give the program to run and its arguments", who, "cmd")
-            return None
-        program = argv[0]
-        path_var = item["env"].get("PATH") if isinstance(item.get("env"), dict) else None
-        found = (shutil.which(program, path=path_var) if os.sep not in program
-                 else os.access(cwd / program, os.X_OK))
+            raise ValueError("is empty; give the program to run and its arguments")
+        program, cwd = argv[0], info.data.get("cwd") or Path.cwd()
+        found = (shutil.which(program, path=info.data.get("env", {}).get("PATH"))
+                 if os.sep not in program else os.access(cwd / program, os.X_OK))
         if not found:
-            self.problem(line, f"program '{program}' is not an executable on PATH; install it or "
-                         f"give its full path", who, "cmd")
-        return tuple(argv)
+            raise ValueError(f"program '{program}' is not an executable on PATH; install it or "
+                             f"give its full path")
+        return argv
 
-    def text_list(self, item: LineDict, key: str, who: str) -> tuple[str, ...] | None:
-        """A list of strings (numbers allowed and turned into text)."""
-        if key not in item:
-            return ()
-        value, line = item[key], item.key_lines[key]
-        if not isinstance(value, LineList):
-            self.problem(line, f"must be a list of words, such as [--rate, '10'], got {value!r}",
-                         who, key)
-            return None
-        words = []
-        for element, element_line in zip(value, value.item_lines):
-            text = _scalar_text(element)
-            if text is None:
-                self.problem(element_line, f"every item must be text or a number, got {element!r}; "
-                             f"quote it", who, key)
-                return None
-            words.append(text)
-        return tuple(words)
+    @field_validator("max_respawns")
+    @classmethod
+    def _restarts(cls, value: int) -> int:
+        if value < -1:
+            raise ValueError(f"must be a whole number >= 0, or -1 for unlimited restarts, got "
+                             f"{value!r}")
+        return value
 
-    def env(self, item: LineDict, who: str) -> dict[str, str]:
-        if "env" not in item:
-            return {}
-        value = item["env"]
-        if not isinstance(value, LineDict):
-            self.problem(item.key_lines["env"], f"must be a mapping of variable names to values, "
-                         f"got {value!r}", who, "env")
-            return {}
-        env: dict[str, str] = {}
-        for key, raw in value.items():
-            line = value.key_lines[key]
-            text = _scalar_text(raw)
-            if not isinstance(key, str) or not _ENV_NAME_RE.match(key):
-                self.problem(line, f"{key!r} is not a valid variable name (letters, digits, '_')",
-                             who, "env")
-            elif key == "LCM_DEFAULT_URL":
-                self.problem(line, "LCM_DEFAULT_URL is set for the whole set; use the top-level "
-                             "'lcm_url' (or --lcm-url) instead", who, "env")
-            elif text is None:
-                self.problem(line, f"{key} must be text or a number, got {raw!r}; quote it", who,
-                             "env")
-            else:
-                env[key] = text
-        return env
+    @model_validator(mode="after")
+    def _one_command(self) -> ProcessFile:
+        if self.module is not None and self.cmd is not None:
+            raise FieldError("give either 'module' (a Python module to run with python -m) or "
+                             "'cmd' (a command line), not both", "cmd")
+        if self.module is None and self.cmd is None:
+            raise FieldError("is missing; give 'module' (a Python module to run with python -m) "
+                             "or 'cmd' (a command line)", "module")
+        if self.respawn and self.required:
+            raise FieldError("a process cannot be both required and respawned: required stops "
+                             "the set when it exits; choose one", "required")
+        return self
+
+    def spec(self) -> ProcessSpec:
+        return ProcessSpec(name=self.name, module=self.module,
+                           cmd=tuple(self.cmd) if self.cmd is not None else None,
+                           args=tuple(self.args), env=dict(self.env), respawn=self.respawn,
+                           respawn_delay=self.respawn_delay, max_respawns=self.max_respawns,
+                           required=self.required, cwd=self.cwd, line=line_of(self))
+
+
+class LaunchFile(StrictModel):
+    """A launch file: the set's name, how to reach and stop it, and its processes."""
+
+    name: Name = Field(description="a name for the launch set (letters, digits, '_', '-', '.')")
+    lcm_url: str | None = Field(None, description="the LCM URL of the whole set")
+    shutdown_timeout: FiniteFloat = Field(DEFAULT_SHUTDOWN_TIMEOUT_S, gt=0,
+                                          description="the seconds to wait for processes to stop")
+    processes: list[ProcessFile] = Field(min_length=1, description="a non-empty list of "
+                                         "processes, each a mapping with a 'name' and a "
+                                         "'module' or a 'cmd'")
+
+    @field_validator("lcm_url", mode="before")
+    @classmethod
+    def _url(cls, value: Any) -> Any:
+        if value is not None and not (isinstance(value, str) and "://" in value):
+            raise ValueError(f"must be an LCM URL such as 'udpm://239.255.76.67:7667?ttl=0', got "
+                             f"{value!r}")
+        return value
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> LaunchFile:
+        first: dict[str, int] = {}
+        for index, process in enumerate(self.processes):
+            if process.name in first:
+                raise FieldError(f"'{process.name}' is already the name of the process at line "
+                                 f"{first[process.name]}; give each process its own name",
+                                 "processes", index, "name")
+            first[process.name] = line_of(process)
+        return self

@@ -9,48 +9,49 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field
 
+from rosco import schema
 from rosco.errors import UserError
+from rosco.schema import FiniteFloat, StrictModel
 from rosco.yamlfile import load
 
 HOMES_DIR = Path(__file__).resolve().parent
 SITE_FILE, MAP_FILE, DEPLOYMENTS_FILE = "site.yaml", "map.yaml", "deployments.yaml"
+Xyz = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
 
 
 class SiteFileError(UserError):
-    """A site file that cannot be used; the message names the file and the field."""
+    """A home that cannot be found; the message lists the known ones."""
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class NamedPose(_Strict):
+class NamedPose(StrictModel):
     """A parking pose on the map: xyz in metres, rpy in degrees, an optional head pan/tilt."""
 
-    xyz: tuple[float, float, float]
-    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    head_deg: tuple[float, float] | None = None
+    xyz: Xyz = Field(description="the position [x, y, z] in metres on the map")
+    rpy_deg: Xyz = Field([0.0, 0.0, 0.0], description="roll, pitch, yaw [r, p, y] in degrees")
+    head_deg: Annotated[list[FiniteFloat], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="the head's [pan, tilt] in degrees (positive tilt looks down)")
 
     @property
     def xy_yaw(self) -> tuple[float, float, float]:
         return self.xyz[0], self.xyz[1], math.radians(self.rpy_deg[2])
 
 
-class RobotStart(_Strict):
-    default: NamedPose = NamedPose(xyz=(0.0, 0.0, 0.0))
-    poses: dict[str, NamedPose] = Field(default_factory=dict)
-    regions: dict[str, tuple[float, float, float, float]] = Field(default_factory=dict)  # x0, y0, x1, y1
+class RobotStart(StrictModel):
+    default: NamedPose = Field(NamedPose(xyz=[0.0, 0.0, 0.0]), description="where the robot starts by default")
+    poses: dict[str, NamedPose] = Field(default_factory=dict, description="named parking poses, by name")
+    regions: dict[str, Annotated[list[FiniteFloat], Field(min_length=4, max_length=4)]] = Field(
+        default_factory=dict, description="rectangles [x0, y0, x1, y1] (m) random starts are drawn in, by room")
 
 
-class Site(_Strict):
+class Site(StrictModel):
     """site.yaml: where the robot may be parked (named poses) and where random starts are drawn."""
 
-    format: Literal[1] = 1
-    name: str
+    format: Literal[1] = Field(description="the file format: 1")
+    name: str = Field(description="the home's name")
     robot_start: RobotStart = RobotStart()
 
     def start_pose(self, text: str | None, given_as: str) -> tuple[float, float, float]:
@@ -69,6 +70,8 @@ class Site(_Strict):
         except ValueError:
             raise UserError(f"{given_as}: give x,y,yaw_deg (e.g. 2.5,2.0,90) or a pose of home "
                             f"'{self.name}': {', '.join(sorted(named)) or 'it names none'}") from None
+        if not all(map(math.isfinite, (x, y, yaw_deg))):
+            raise UserError(f"{given_as}: x, y and yaw_deg must be finite numbers")
         return x, y, math.radians(yaw_deg)
 
 
@@ -82,14 +85,8 @@ def home_folder(name: str) -> Path:
 
 
 def load_site(path: Path) -> Site:
-    """A site.yaml, checked: every problem names the file and the field."""
-    data = load(path)
-    try:
-        return Site.model_validate(data)
-    except ValidationError as err:
-        first = err.errors()[0]
-        field = ".".join(str(part) for part in first["loc"])
-        raise SiteFileError(f"{path}: field '{field}': {first['msg']}; fix it in the file") from None
+    """A site.yaml, checked: every problem names the file, the line and the field."""
+    return schema.validate(Site, load(path, expect="a home's site: format, name, robot_start"), path)
 
 
 def site(name: str) -> Site:

@@ -23,16 +23,19 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Literal
 
 import numpy as np
-import yaml
+from pydantic import Field, field_validator, model_validator
 from scipy.spatial.transform import Rotation
 
 from homes import DEPLOYMENTS_FILE, HOMES_DIR
+from rosco import schema
 from rosco.errors import UserError
 from rosco.frames import Transform
 from rosco.paths import rosco_home
+from rosco.schema import FieldError, FiniteFloat, StrictModel
+from rosco.yamlfile import load
 
 REPO = Path(__file__).resolve().parents[1]
 FILE_FORMAT = 1
@@ -365,33 +368,79 @@ def _row_to_deployment(row: sqlite3.Row) -> Deployment:
 
 # -- files -----------------------------------------------------------------------------------
 
-def load_deployments_file(path: Path) -> list[Deployment]:
-    """The deployments of a YAML file (format 1), every field checked; errors name file and field."""
+class _OffsetEntry(StrictModel):
+    xyz: list[FiniteFloat] = Field([0.0, 0.0, 0.0], min_length=3, max_length=3,
+                                   description="the task frame's origin [x, y, z] in metres, in the tag's frame")
+    rpy_deg: list[FiniteFloat] = Field([0.0, 0.0, 0.0], min_length=3, max_length=3,
+                                       description="its roll, pitch, yaw [r, p, y] in degrees about the tag's axes")
+
+
+class _DeploymentEntry(StrictModel):
+    name: str = Field(description="the deployment's name (it names the frame task_<name>)")
+    behavior: str = Field(description="the behavior file, e.g. behaviors/open_drawer.yaml")
+    tag: int = Field(description=f"the ArUco tag id ({TAG_IDS.start}..{TAG_IDS.stop - 1}) beside the mechanism")
+    offset: _OffsetEntry = _OffsetEntry()
+    note: str = ""
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, name: str) -> str:
+        return _checked_field(check_name, name)
+
+    @field_validator("behavior")
+    @classmethod
+    def _behavior(cls, behavior: str) -> str:
+        return _checked_field(check_behavior, behavior)
+
+    @field_validator("tag")
+    @classmethod
+    def _tag(cls, tag: int) -> int:
+        return _checked_field(check_tag, tag)
+
+    @field_validator("offset")
+    @classmethod
+    def _offset(cls, offset: _OffsetEntry) -> _OffsetEntry:
+        _checked_field(check_offset, Offset(tuple(offset.xyz), tuple(offset.rpy_deg)))
+        return offset
+
+
+def _checked_field(check: Any, value: Any) -> Any:
+    """A store check as a field validator: its DeploymentError becomes the field's message."""
     try:
-        spec = yaml.safe_load(Path(path).read_text())
-    except OSError as err:
-        raise DeploymentError(f"cannot read deployments file {path}: {err.strerror}") from err
-    except yaml.YAMLError as err:
-        raise DeploymentError(f"{path}: not valid YAML ({err})") from err
-    if not isinstance(spec, dict) or spec.get("format") != FILE_FORMAT or not isinstance(spec.get("deployments"), list):
-        raise DeploymentError(f"{path}: expected 'format: {FILE_FORMAT}' and a list 'deployments:'")
-    entries, seen = [], set()
-    for i, item in enumerate(spec["deployments"]):
-        where = f"{path}: deployments[{i}]"
-        if not isinstance(item, dict):
-            raise DeploymentError(f"{where}: each deployment is a mapping with name, behavior, tag, offset")
-        where += f" ({item.get('name')!r})"
-        offset = item.get("offset") or {}
-        try:
-            xyz, rpy = offset.get("xyz", [0, 0, 0]), offset.get("rpy_deg", [0, 0, 0])
-            if not (isinstance(xyz, list) and isinstance(rpy, list)):
-                raise DeploymentError("field 'offset' needs 'xyz: [x, y, z]' (m) and 'rpy_deg: [r, p, y]'")
-            entry = _checked(Deployment(item.get("name"), item.get("behavior"), item.get("tag"),
-                                        Offset(tuple(xyz), tuple(rpy)), item.get("note", "")))
-        except (DeploymentError, AttributeError) as err:
-            raise DeploymentError(f"{where}: {err}") from err
-        if entry.name in seen:
-            raise DeploymentError(f"{where}: the name is used twice in the file")
-        seen.add(entry.name)
-        entries.append(entry)
-    return entries
+        check(value)
+    except DeploymentError as err:
+        raise ValueError(str(err)) from None
+    return value
+
+
+class _DeploymentsFile(StrictModel):
+    format: Literal[1] = Field(description=f"the file format: {FILE_FORMAT}")
+    home: str | None = Field(None, description="the home these deployments are for")
+    deployments: list[_DeploymentEntry] = Field(description="the list of deployments")
+
+    @model_validator(mode="after")
+    def _unique(self) -> "_DeploymentsFile":
+        seen: set[str] = set()
+        for index, entry in enumerate(self.deployments):
+            if entry.name in seen:
+                raise FieldError(f"the name '{entry.name}' is used twice in the file; give each deployment its own",
+                                 "deployments", index, "name")
+            seen.add(entry.name)
+        return self
+
+
+def _place(loc: tuple[str | int, ...]) -> str | None:
+    if len(loc) == 2 and loc[0] == "deployments" and isinstance(loc[1], int):
+        return f"deployments[{loc[1]}]"
+    return None
+
+
+def load_deployments_file(path: Path) -> list[Deployment]:
+    """The deployments of a YAML file (format 1): every problem of the file, each naming its line and field."""
+    try:
+        spec = schema.validate(_DeploymentsFile, load(Path(path), expect="format: 1 and a list 'deployments:'"),
+                               path, place=_place)
+    except UserError as err:   # the file's problems, as the store's callers expect them
+        raise DeploymentError(str(err)) from None
+    return [Deployment(e.name, e.behavior, e.tag, Offset(tuple(e.offset.xyz), tuple(e.offset.rpy_deg)), e.note)
+            for e in spec.deployments]

@@ -9,15 +9,21 @@ so the base service needs nothing but these two files.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
 import yaml
+from pydantic import Field
 from scipy import ndimage
 
+from rosco import schema
 from rosco.errors import UserError
+from rosco.schema import FiniteFloat, StrictModel
+from rosco.yamlfile import load
 
 LASER_VALUE, HIDDEN_VALUE, FREE_VALUE, UNKNOWN_VALUE = 0, 64, 254, 205
 OCCUPIED_THRESH, FREE_THRESH = 0.65, 0.196
@@ -93,14 +99,17 @@ class OccupancyMap:
 
     # -- files ----------------------------------------------------------------
     def save(self, yaml_path: Path, comment: str = "") -> None:
+        """Writes the PNG and the YAML, each to a temporary file renamed over the old one, so a
+        reader (or a crash) never sees half a map."""
         yaml_path = Path(yaml_path)
         image_path = yaml_path.with_suffix(".png")
         image = np.full(self.shape, UNKNOWN_VALUE, np.uint8)
         image[self.known] = FREE_VALUE
         image[self.obstacle] = HIDDEN_VALUE
         image[self.laser] = LASER_VALUE
-        if not cv2.imwrite(str(image_path), np.flipud(image)):
-            raise MapFileError(f"cannot write {image_path}")
+        ok, png = cv2.imencode(".png", np.flipud(image))
+        if not ok:
+            raise MapFileError(f"cannot encode the map image for {image_path}")
         meta = {
             "image": image_path.name,
             "resolution": float(self.resolution),
@@ -114,33 +123,53 @@ class OccupancyMap:
             "start_pose": [round(float(v), 4) for v in self.start_pose],
         }
         header = "".join(f"# {line}\n" for line in comment.splitlines())
-        yaml_path.write_text(header + yaml.safe_dump(meta, sort_keys=False))
+        _replace(image_path, png.tobytes())
+        _replace(yaml_path, (header + yaml.safe_dump(meta, sort_keys=False)).encode())
 
     @classmethod
     def load(cls, yaml_path: Path) -> "OccupancyMap":
         yaml_path = Path(yaml_path)
-        try:
-            meta = yaml.safe_load(yaml_path.read_text())
-        except (OSError, yaml.YAMLError) as err:
-            raise MapFileError(f"cannot read map file {yaml_path}: {err}") from None
-        if not isinstance(meta, dict):
-            raise MapFileError(f"{yaml_path}: expected a mapping at the top level")
-        for key in ("image", "resolution", "origin"):
-            if key not in meta:
-                raise MapFileError(f"{yaml_path}: missing field '{key}'")
-        image_path = yaml_path.parent / meta["image"]
+        meta = schema.validate(MapFile, load(yaml_path, expect="a map_server map: image, resolution, origin"),
+                               yaml_path)
+        image_path = yaml_path.parent / meta.image
         image = cv2.imread(str(image_path), cv2.IMREAD_GRAYSCALE)
         if image is None:
-            raise MapFileError(f"{yaml_path}: field 'image': cannot read {image_path}")
+            raise MapFileError(f"{yaml_path}: field 'image': cannot read {image_path}; give a PNG beside the YAML")
         image = np.flipud(image).astype(np.int32)
-        if meta.get("negate", 0):
+        if meta.negate:
             image = 255 - image
         p_occupied = (255 - image) / 255.0
-        occupied = p_occupied > float(meta.get("occupied_thresh", OCCUPIED_THRESH))
-        free = p_occupied < float(meta.get("free_thresh", FREE_THRESH))
-        laser = image == int(meta.get("laser_value", LASER_VALUE))
-        start = meta.get("start_pose", [0.0, 0.0, 0.0])
-        return cls(float(meta["resolution"]), (float(meta["origin"][0]), float(meta["origin"][1])),
-                   laser, occupied, occupied | free, float(meta.get("laser_height", 0.0)),
-                   (float(start[0]), float(start[1]), float(start[2])))
+        occupied = p_occupied > meta.occupied_thresh
+        free = p_occupied < meta.free_thresh
+        laser = image == meta.laser_value
+        return cls(meta.resolution, (meta.origin[0], meta.origin[1]), laser, occupied, occupied | free,
+                   meta.laser_height, tuple(meta.start_pose))
 
+
+class MapFile(StrictModel):
+    """map_server's YAML, plus the laser height it was sliced at and the home's default start."""
+
+    image: str = Field(description="the PNG file beside this YAML")
+    resolution: float = Field(gt=0, description="the cell size in metres")
+    origin: list[FiniteFloat] = Field(min_length=3, max_length=3, description="[x, y, yaw] of the lower-left cell")
+    negate: Literal[0, 1] = 0
+    occupied_thresh: float = Field(OCCUPIED_THRESH, ge=0, le=1)
+    free_thresh: float = Field(FREE_THRESH, ge=0, le=1)
+    laser_height: float = Field(0.0, ge=0, description="the height (m) the laser layer was sliced at")
+    laser_value: int = Field(LASER_VALUE, ge=0, le=255)
+    hidden_obstacle_value: int = Field(HIDDEN_VALUE, ge=0, le=255)
+    start_pose: list[FiniteFloat] = Field([0.0, 0.0, 0.0], min_length=3, max_length=3,
+                                          description="the default start [x, y, yaw rad] on the map")
+
+
+def _replace(path: Path, data: bytes) -> None:
+    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(temporary, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(temporary, path)
+    except OSError as err:
+        temporary.unlink(missing_ok=True)
+        raise MapFileError(f"cannot write {path}: {err.strerror}") from None

@@ -141,9 +141,14 @@ def test_an_import_is_all_or_none(tmp_path: Path):
     bad.write_text("format: 1\ndeployments:\n"
                    "  - {name: a, behavior: behaviors/a.yaml, tag: 1, offset: {xyz: [0, 0, 0.1]}}\n"
                    "  - {name: b, behavior: behaviors/b.yaml, tag: 2}\n"
-                   "  - {name: c, behavior: behaviors/c.yaml, tag: 3, offset: {xyz: [0, 0, 0.1], rpy_deg: [0, x]}}\n")
-    with pytest.raises(DeploymentError, match=r"mine.yaml: deployments\[2\] \('c'\): the offset must be six"):
+                   "  - {name: c, behavior: behaviors/c.yaml, tag: 3, offset: {xyz: [0, 0, 0.1], rpy_deg: [0, x]}}\n"
+                   "  - {name: d, behavior: behaviors/d.yaml, tag: 4, note: fine, offest: {xyz: [0, 0, 0]}}\n")
+    with pytest.raises(DeploymentError) as refused:
         store.import_file(bad)
+    # Every problem of the file at once, each with its line and field; unknown keys too.
+    assert str(refused.value).splitlines() == [
+        f"{bad}:5: deployments[2]: field 'offset.rpy_deg[1]': must be a number, got 'x'",
+        f"{bad}:6: deployments[3]: field 'offest': unknown field; did you mean 'offset'?"]
     assert not {"a", "b"} & {d.name for d in store.list()}
     good = tmp_path / "good.yaml"
     good.write_text("format: 1\ndeployments:\n  - {name: a, behavior: behaviors/a.yaml, tag: 1}\n"

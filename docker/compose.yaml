@@ -30,7 +30,7 @@ services:
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
   base:
     <<: *rosco-service
-    command: ["python", "-m", "services.base"]
+    command: ["python", "-m", "services.base", "--map", "default/map.yaml"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
   arm:
     <<: *rosco-service

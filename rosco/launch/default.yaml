@@ -19,6 +19,9 @@ processes:
     max_respawns: 3
   - name: base
     module: services.base
+    # The map as configuration, as map_server takes it: a map_server YAML (its PNG beside it),
+    # here the default home's, named relative to the homes folder.
+    args: ["--map", "default/map.yaml"]
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3

@@ -38,7 +38,7 @@ from benchmarks import processes
 from homes import map_file
 from homes.occupancy import OccupancyMap
 from lcmtypes import goal_id_t, ground_truth_t, joint_state_t, odometry_t, reset_robot_goal_t
-from pr2_description import ARM_JOINTS, TOOL_FRAMES, TUCK_PRESETS
+from pr2_description import ARM_JOINTS, READY_PRESETS, TOOL_FRAMES, TUCK_PRESETS
 from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import JOINT_TRAJECTORY, NAVIGATE, RESET_ROBOT
@@ -56,7 +56,7 @@ ARMS = ARM_JOINTS["left"] + ARM_JOINTS["right"]
 UNTUCKED = {**TUCK_PRESETS["l_arm_untucked"], **TUCK_PRESETS["r_arm_untucked"]}
 # The left gripper in front of the chest at shoulder height, room to move every way (as in
 # tests/test_arm_service.py): tool frame at (0.60, 0.28, 0.86) in base_footprint.
-READY_LEFT = dict(zip(ARM_JOINTS["left"], (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)))
+READY_LEFT = READY_PRESETS["l_arm_ready"]
 HALTED_RAD_S, MOVING_RAD_S = 0.01, 0.4
 HALTED_MPS, BASE_MOVING_MPS = 0.01, 0.3
 LINE_M, LINE_SPEED_MPS = 0.15, 0.1

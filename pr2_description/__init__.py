@@ -143,6 +143,12 @@ TUCK_PRESETS: dict[str, dict[str, float]] = {
     "r_arm_approach": _preset("r", (0.039, 1.1072, 0.0, -2.067, -1.231, -1.998, 0.369)),
     "r_arm_up_traj": _preset("r", (-0.4, 0.0, 0.0, -2.05, 0.0, -0.1, 0.0)),
 }
+# Ready: the arm out in front of its shoulder, gripper forward and level, elbow up: where
+# contact motions (swipes, pushes, grasps) start from. The two sides mirror each other.
+READY_PRESETS: dict[str, dict[str, float]] = {
+    "l_arm_ready": _preset("l", (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)),
+    "r_arm_ready": _preset("r", (-0.11, 0.72, 0.25, -1.99, -2.62, -1.21, 0.0)),
+}
 
 
 # ---- Fingertip pressure arrays (docs/pr2.md §Fingertip pressure, §Model) -----------------------------------------------

@@ -19,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 from lcmtypes import joint_state_t, run_stop_t, tf_t
-from pr2_description import ARM_JOINTS, HEAD_CAMERA_FRAME, TOOL_FRAMES, TUCK_PRESETS, joint_limits
+from pr2_description import ARM_JOINTS, HEAD_CAMERA_FRAME, READY_PRESETS, TOOL_FRAMES, TUCK_PRESETS, joint_limits
 from rosco.actions import GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
@@ -37,7 +37,7 @@ LIMITS = joint_limits()
 UNTUCKED = {**TUCK_PRESETS["l_arm_untucked"], **TUCK_PRESETS["r_arm_untucked"]}
 # The left gripper in front of the chest at shoulder height, pointing forward, with room to
 # move in every direction: tool frame at (0.60, 0.28, 0.86) in base_footprint (torso down).
-READY_LEFT = dict(zip(LEFT, (0.11, 0.72, -0.25, -1.99, 2.62, -1.21, 0.0)))
+READY_LEFT = READY_PRESETS["l_arm_ready"]
 
 
 # ---- without processes ----------------------------------------------------------------

@@ -19,7 +19,7 @@ import pybullet as p
 import pytest
 
 from lcmtypes import gripper_command_t, gripper_state_t, ground_truth_t, joint_state_t
-from pr2_description import ARM_JOINTS, TOOL_FRAMES
+from pr2_description import READY_PRESETS, TOOL_FRAMES
 from rosco.actions import GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
@@ -32,7 +32,7 @@ from tests.support import Processes, free_udpm_url, wait_for
 CHEST, DRAWER = "bedroom_drawers", "top"
 # The right gripper pointing forward at shoulder height (the mirror of tests/test_arm_service.py's
 # READY_LEFT), and rolled a quarter turn so its fingers close above and below a horizontal bar.
-READY_RIGHT = dict(zip(ARM_JOINTS["right"], (-0.11, 0.72, 0.25, -1.99, -2.62, -1.21, 0.0)))
+READY_RIGHT = READY_PRESETS["r_arm_ready"]
 FINGERS_VERTICAL = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))    # roll -90 deg in base_footprint
 PULL_M = 0.15
 # Let go and back off this far: the bar (7 mm radius) clear of the fingertips (the arm reaches

@@ -287,3 +287,35 @@ def test_head_camera_does_not_see_its_own_head(fixed_robot: PR2Body) -> None:
     _, _, _, _, segmentation = p.getCameraImage(160, 120, view, projection, renderer=p.ER_TINY_RENDERER,
                                                 physicsClientId=fixed_robot.client)
     assert np.all(np.asarray(segmentation) < 0)
+
+
+def test_the_description_reads_the_urdf_as_the_urdf_says() -> None:
+    """pr2_description reads everything off one Pinocchio model; a second reading (ElementTree,
+    here only) must agree on every joint, link, limit and edge."""
+    import xml.etree.ElementTree as ET
+
+    import pr2_description
+
+    root = ET.parse(PR2_URDF).getroot()
+    joints = root.findall("joint")
+    assert set(pr2_description.joint_tree()) == {
+        (j.find("parent").get("link"), j.find("child").get("link"), j.get("type") == "fixed") for j in joints}
+    assert pr2_description.link_names() == {link.get("name") for link in root.findall("link")}
+    limits = joint_limits()
+    movable = [j for j in joints if j.get("type") != "fixed"]
+    assert set(limits) == {j.get("name") for j in movable}
+    for joint in movable:
+        spec, got = joint.find("limit"), limits[joint.get("name")]
+        assert (got.velocity, got.effort) == (float(spec.get("velocity")), float(spec.get("effort")))
+        if joint.get("type") == "continuous":
+            assert got.continuous and got.lower == -math.inf and got.upper == math.inf
+        else:
+            assert (got.lower, got.upper) == (float(spec.get("lower")), float(spec.get("upper")))
+    for side, prefix in (("left", "l"), ("right", "r")):
+        chain, link = [], f"{prefix}_wrist_roll_link"
+        parents = {j.find("child").get("link"): j for j in joints}
+        while link != "torso_lift_link":
+            if parents[link].get("type") != "fixed":
+                chain.insert(0, parents[link].get("name"))
+            link = parents[link].find("parent").get("link")
+        assert ARM_JOINTS[side] == chain

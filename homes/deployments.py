@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Iterator, Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 from scipy.spatial.transform import Rotation
 
 from homes import DEPLOYMENTS_FILE, HOMES_DIR
@@ -382,20 +382,11 @@ class _DeploymentEntry(StrictModel):
     offset: _OffsetEntry = _OffsetEntry()
     note: str = ""
 
-    @field_validator("name")
+    @field_validator("name", "behavior", "tag")
     @classmethod
-    def _name(cls, name: str) -> str:
-        return _checked_field(check_name, name)
-
-    @field_validator("behavior")
-    @classmethod
-    def _behavior(cls, behavior: str) -> str:
-        return _checked_field(check_behavior, behavior)
-
-    @field_validator("tag")
-    @classmethod
-    def _tag(cls, tag: int) -> int:
-        return _checked_field(check_tag, tag)
+    def _usable(cls, value: Any, info: ValidationInfo) -> Any:
+        return _checked_field({"name": check_name, "behavior": check_behavior, "tag": check_tag}[info.field_name],
+                              value)
 
     @field_validator("offset")
     @classmethod

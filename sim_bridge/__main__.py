@@ -51,8 +51,9 @@ def main(argv: list[str] | None = None) -> int:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
                            stream_hz=args.stream_hz, start_room=args.start_room, start_pose=args.start_pose,
                            lighting_variation=args.lighting_variation, start_holding=args.start_holding)
-    except UserError as err:
-        print(f"sim_bridge: error: {err}", file=sys.stderr)
+    except UserError as err:     # e.g. every problem of the home's files, one line each
+        for line in str(err).splitlines():
+            print(f"sim_bridge: error: {line}", file=sys.stderr)
         return 2
     ctx.bus.start()
     ctx.log.info("simulating home '%s' at %s x real time on %s", bridge.home.name,

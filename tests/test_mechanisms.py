@@ -11,6 +11,10 @@ from __future__ import annotations
 import json
 import math
 import re
+import shutil
+import subprocess
+import sys
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
@@ -22,7 +26,7 @@ import pytest
 import yaml
 
 from sim_bridge.mechanisms import _shapes
-from sim_bridge.world import WORLDS_DIR, Home, HomeFileError
+from sim_bridge.world import WORLDS_DIR, Home, HomeFileError, mechanism_kinds
 
 DT = 1.0 / 240.0
 DEFAULT = WORLDS_DIR / "default"
@@ -84,7 +88,8 @@ def _home_file(tmp_path: Path, mechanisms: list[dict] | None = None) -> Path:
     """The default home's rooms and walls with its mechanisms.yaml (or the given entries) only."""
     spec = yaml.safe_load((DEFAULT / "home.yaml").read_text())
     if mechanisms is None:
-        spec["include"] = [str(DEFAULT / "mechanisms.yaml")]
+        shutil.copy(DEFAULT / "mechanisms.yaml", tmp_path / "mechanisms.yaml")
+        spec["include"] = ["mechanisms.yaml"]
     else:
         spec["include"] = []
         spec["mechanisms"] = mechanisms
@@ -310,21 +315,189 @@ def test_every_tag_is_seen_from_its_mechanisms_stand_pose(default_home: Home) ->
     assert unseen == []
 
 
-@pytest.mark.parametrize("entry, field", [
-    ({"name": "s", "kind": "light_switch", "params": {"style": "dimmer"}}, "params.style"),
-    ({"name": "s", "kind": "light_switch", "params": {"controls": "attic"}}, "params.controls"),
-    ({"name": "b", "kind": "push_button", "params": {"unlocks": "nothing"}}, "params.unlocks"),
+@pytest.mark.parametrize("entry, field, message", [
+    ({"name": "s", "kind": "light_switch", "params": {"style": "dimmer"}}, "params.style",
+     "must be one of 'toggle', 'big_toggle' or 'paddle', got 'dimmer'"),
+    ({"name": "s", "kind": "light_switch", "params": {"controls": "attic"}}, "params.controls",
+     "the home has no room 'attic'; name one of its rooms: living_room, kitchen, bedroom, closet"),
+    ({"name": "b", "kind": "push_button", "params": {"unlocks": "nothing"}}, "params.unlocks",
+     "no mechanism named 'nothing' is declared before the button; declare a lockable mechanism"),
     ({"name": "c", "kind": "chest_of_drawers", "params": {"drawers": [{"name": "a", "handle": "rope"}]}},
-     "params.drawers[0].handle"),
-    ({"name": "f", "kind": "refrigerator", "params": {"latch_force_n": -3}}, "params.latch_force_n"),
-    ({"name": "t", "kind": "table", "params": {"size_m": [1, 2]}}, "params.size_m"),
+     "params.drawers[0].handle", "must be one of 'bar', 'knob' or 'lip', got 'rope'"),
+    ({"name": "c", "kind": "chest_of_drawers", "params": {"drawers": [{"name": "a"}, {"name": "a"}]}},
+     "params.drawers[1].name", "a second drawer named 'a'; give each drawer its own name"),
+    ({"name": "c", "kind": "chest_of_drawers", "params": {"travel_m": 0.5}}, "params.travel_m",
+     "a drawer 0.412 m deep (a chest 0.45 m deep) cannot slide out 0.5 m; give at most 0.382"),
+    ({"name": "f", "kind": "refrigerator", "params": {"latch_force_n": -3}}, "params.latch_force_n",
+     "must be a number > 0, got -3; set it to the force in N at the handle"),
+    ({"name": "f", "kind": "refrigerator", "params": {"latch_force_n": "strong"}}, "params.latch_force_n",
+     "must be a number, got 'strong'; set it to the force in N"),
+    ({"name": "f", "kind": "refrigerator", "params": {"latch_forse_n": 40}}, "params.latch_forse_n",
+     "unknown field; did you mean 'latch_force_n'?"),
+    ({"name": "f", "kind": "refrigerator", "params": {"hinge_friction_nm": float("nan")}},
+     "params.hinge_friction_nm", "must be a finite number (not .nan or .inf), got .nan"),
+    ({"name": "t", "kind": "table", "params": {"size_m": [1, 2]}}, "params.size_m",
+     "must have at least 3 items, got 2; set it to the table's"),
+    ({"name": "t", "kind": "table", "pose": {"xyz": [0, 0, float("inf")]}}, "pose.xyz[2]",
+     "must be a finite number"),
+    ({"name": "a", "kind": "aruco_tag", "params": {"id": 50, "size_m": 0.1}}, "params.id",
+     "must be 0..49 for DICT_4X4_50, got 50"),
+    ({"name": "a", "kind": "aruco_tag", "params": {"id": 3, "size_m": 0.1, "dictionary": "DICT_4x4_50"}},
+     "params.dictionary", "OpenCV has no ArUco dictionary 'DICT_4x4_50'; did you mean 'DICT_4X4_50'?"),
+    ({"name": "a", "kind": "aruco_tag"}, "params", "is missing; give the aruco_tag's parameters, at least id, size_m"),
+    ({"name": "p", "kind": "seated_person", "params": {"length_m": 0.5}}, "params.length_m",
+     "must be a number >= 1, got 0.5"),
+    ({"name": "g", "kind": "graspable", "params": {"rgba": [1, 0, 0, 2]}}, "params.rgba[3]",
+     "must be a number <= 1, got 2"),
+    ({"name": "l", "kind": "lamp"}, "kind", "unknown kind 'lamp'; known kinds: aruco_tag, chest_of_drawers"),
+    ({"name": "l", "kind": "light_swich"}, "kind", "unknown kind 'light_swich'; did you mean 'light_switch'?"),
+    ({"name": "l", "kind": "table", "pos": {"xyz": [0, 0, 0]}}, "pos", "unknown field; did you mean 'pose'?"),
+    ({"name": "lights", "kind": "table"}, "name", "'lights' is reserved"),
 ])
-def test_bad_params_name_the_file_and_field(tmp_path: Path, entry: dict, field: str) -> None:
+def test_bad_entries_name_the_file_the_mechanism_and_the_field(tmp_path: Path, entry: dict, field: str,
+                                                               message: str) -> None:
     client = _connect()
     try:
         path = _home_file(tmp_path, [entry])
-        expected = f"{re.escape(str(path))}.*'{entry['name']}'.*{re.escape(field)}"
-        with pytest.raises(HomeFileError, match=expected):
+        expected = (f"^{re.escape(str(path))}:\\d+: "
+                    + re.escape(f"mechanism '{entry['name']}': field '{field}': {message}"))
+        with pytest.raises(HomeFileError, match=expected) as raised:
+            Home(client, path)
+        assert len(raised.value.problems) == 1, raised.value.problems
+    finally:
+        p.disconnect(client)
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / name
+    path.write_text(textwrap.dedent(text).lstrip())
+    return path
+
+
+def _problems(path: Path) -> list[str]:
+    client = _connect()
+    try:
+        with pytest.raises(HomeFileError) as raised:
             Home(client, path)
     finally:
         p.disconnect(client)
+    return [problem.removeprefix(f"{path.parent}/") for problem in raised.value.problems]
+
+
+def test_every_problem_of_the_home_files_is_reported_at_once_with_its_line(tmp_path: Path) -> None:
+    """Both passes (files, then each kind's params) and the names across files, in file order."""
+    home = _write(tmp_path / "home", "home.yaml", """
+        format: 1
+        floor: {size: [9.0, -8.0]}
+        rooms:
+          - {name: kitchen, bounds: [0, 0, 5, 4], light: true}
+        wals: []
+        include: [more.yaml, ../outside.yaml]
+        mechanisms:
+          - name: fridge
+            kind: refrigerator
+            pose: {xyz: [1, 2, .nan]}
+            params: {latch_force_n: -40, door_mass_kg: heavy}
+            attached:
+              - {kind: aruco_tag, params: {id: 70, size_m: 0.1}}
+          - name: lamp
+            kind: lamp
+          - kind: table
+          - name: switch
+            kind: rocker_switch
+            params: {on: true, controls: attic}
+        """)
+    _write(tmp_path / "home", "more.yaml", """
+        mechanisms:
+          - name: fridge
+            kind: table
+          - name: button
+            kind: push_button
+            params: {unlocks: fridge, trigger_fraction: 1.5}
+        """)
+    _write(tmp_path, "outside.yaml", "mechanisms: []\n")
+    folder = tmp_path / "home"
+    kinds = ", ".join(sorted(mechanism_kinds()))
+    assert _problems(home) == [
+        "home.yaml:2: field 'floor.size[1]': must be a number > 0, got -8.0",
+        "home.yaml:4: room 'kitchen': field 'light': unknown field; did you mean 'light_on'?",
+        "home.yaml:5: field 'wals': unknown field; did you mean 'walls'?",
+        f"home.yaml:6: field 'include[1]': '../outside.yaml' is outside the home's folder {folder}; put the "
+        "file in that folder and give its path relative to it",
+        "home.yaml:10: mechanism 'fridge': field 'pose.xyz[2]': must be a finite number (not .nan or .inf), "
+        "got .nan",
+        "home.yaml:11: mechanism 'fridge': field 'params.door_mass_kg': must be a number, got 'heavy'; set it "
+        "to the door's mass in kg",
+        "home.yaml:11: mechanism 'fridge': field 'params.latch_force_n': must be a number > 0, got -40; set it "
+        "to the force in N at the handle, perpendicular to the door, that breaks the latch",
+        "home.yaml:13: mechanism 'fridge_aruco_tag_0': field 'params.id': must be 0..49 for DICT_4X4_50, got 70; "
+        "give an id of that dictionary",
+        f"home.yaml:15: mechanism 'lamp': field 'kind': unknown kind 'lamp'; known kinds: {kinds}",
+        "home.yaml:16: mechanisms[2]: field 'name': is missing; give the mechanism's name, unique in the home",
+        "home.yaml:19: YAML reads this key as true (unquoted on, off, yes, no, y and n are true or false); put "
+        "the key in quotes, e.g. \"on\": false",
+        "home.yaml:19: mechanism 'switch': field 'params.controls': the home has no room 'attic'; name one of "
+        "its rooms: kitchen",
+        f"more.yaml:2: mechanism 'fridge': field 'name': the name is already used by the mechanism at "
+        f"{home}:8; give each mechanism its own name",
+        "more.yaml:6: mechanism 'button': field 'params.unlocks': 'fridge' is a refrigerator, which cannot be "
+        "unlocked; declare a lockable mechanism (e.g. a locked_door) before the button",
+        "more.yaml:6: mechanism 'button': field 'params.trigger_fraction': must be a number <= 1, got 1.5; set "
+        "it to the part (0..1] of its travel past which the button is pressed",
+    ]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("format: 1\nname: a\nname: b\n", "home.yaml:3: key 'name' appears twice in the same mapping (lines 2 and 3); "
+                                      "keep only one"),
+    ("format: 1\nrooms:\n  - {name: a, bounds: [0, 0, 1, 1], name: b}\n",
+     "home.yaml:3: key 'name' appears twice in the same mapping"),
+    ("format: 2\n", "home.yaml:1: field 'format': must be one of 1, got 2"),
+    ("name: x\n", "home.yaml:1: field 'format': is missing; give the file format: 1"),
+    ("# nothing\n", "home.yaml:1: the file has only comments, no data"),
+    ("format: 1\ninclude: [/etc/hostname]\n", "home.yaml:2: field 'include[0]': '/etc/hostname' is outside the "
+                                              "home's folder"),
+    ("format: 1\ninclude: [home.yaml]\n", "home.yaml:2: field 'include[0]': the home file includes itself"),
+    ("format: 1\nwalls:\n  - {from: [0, 0], to: [1, .inf]}\n", "home.yaml:3: field 'walls[0].to[1]': must be a "
+                                                               "finite number"),
+    ("format: 1\nrooms:\n  - {name: a, bounds: [1, 0, 0, 1]}\n", "home.yaml:3: room 'a': field 'bounds': "
+                                                                 "[1.0, 0.0, 0.0, 1.0] is an empty rectangle"),
+])
+def test_bad_home_files_say_the_line_and_what_to_do(tmp_path: Path, text: str, message: str) -> None:
+    problems = _problems(_write(tmp_path, "home.yaml", text))
+    assert len(problems) == 1 and problems[0].startswith(message), problems
+
+
+def test_an_included_file_is_checked_like_the_home_file(tmp_path: Path) -> None:
+    home = _write(tmp_path, "home.yaml", "format: 1\ninclude: [parts/more.yaml, parts/dup.yaml]\n")
+    _write(tmp_path / "parts", "more.yaml", "mechanisms:\n  - {name: t, kind: table, colour: red}\n")
+    _write(tmp_path / "parts", "dup.yaml", "mechanisms:\n  - name: t\n    kind: table\n    kind: table\n")
+    assert _problems(home) == [
+        "parts/more.yaml:2: mechanism 't': field 'colour': unknown field; allowed fields: name, kind, pose, "
+        "params, attached",
+        "parts/dup.yaml:4: key 'kind' appears twice in the same mapping (lines 3 and 4); keep only one",
+    ]
+
+
+def test_every_kind_declares_its_params_with_what_to_give() -> None:
+    """A kind's Params is all a home file's author needs: each field says what it is (and its unit)."""
+    for kind, cls in mechanism_kinds().items():
+        undescribed = [name for name, info in cls.Params.model_fields.items() if not info.description]
+        assert undescribed == [], kind
+
+
+def test_the_simulator_refuses_a_bad_home_file_in_one_message(tmp_path: Path) -> None:
+    home = _write(tmp_path, "home.yaml", "format: 1\nmechanisms:\n  - {name: t, kind: tabel}\n"
+                                         "  - {name: t, kind: table}\n")
+    run = subprocess.run([sys.executable, "-m", "sim_bridge", "--home", str(home), "--rtf", "max"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2
+    assert "Traceback" not in run.stderr
+    errors = [line for line in run.stderr.splitlines() if line.startswith("sim_bridge: error: ")]
+    assert errors == [
+        f"sim_bridge: error: {home}:3: mechanism 't': field 'kind': unknown kind 'tabel'; did you mean 'table'? "
+        f"known kinds: {', '.join(sorted(mechanism_kinds()))}",
+        f"sim_bridge: error: {home}:4: mechanism 't': field 'name': the name is already used by the mechanism at "
+        f"{home}:3; give each mechanism its own name",
+    ]

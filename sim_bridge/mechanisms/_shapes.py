@@ -12,8 +12,11 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import pybullet as p
+from pydantic import Field, ValidationInfo, field_validator
 
-from sim_bridge.world.core import HomeFileError, Mechanism
+from rosco.schema import StrictModel
+from sim_bridge.world.core import Mechanism
+from sim_bridge.world.files import Positive
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -158,32 +161,21 @@ def link_direction(client: int, body: int, link: int, local: Vec3) -> Vec3:
     return tuple(xyz)
 
 
-def choice(mech: Mechanism, key: str, options: Sequence[str], default: str) -> str:
-    """A string parameter that must be one of `options`."""
-    value = mech.param(key, default, str)
-    if value not in options:
-        raise HomeFileError(f"{mech.ctx.source}: mechanism '{mech.name}': field 'params.{key}' "
-                            f"must be one of {', '.join(options)}, got {value!r}")
-    return value
+class SwitchParams(StrictModel):
+    """What every bistable switch takes; each kind adds its `style`."""
 
+    controls: str | None = Field(None, description="the name of the room whose light the switch follows")
+    actuation_force_n: Positive = Field(3.0, description="the force in N it takes at the press point")
+    on: bool = Field(False, description="its state at the start when it controls no room (true or false)")
 
-def positive(mech: Mechanism, key: str, default: float) -> float:
-    """A float parameter that must be > 0 (a size, a mass, a force)."""
-    value = mech.param(key, default, float)
-    if not value > 0:
-        raise HomeFileError(f"{mech.ctx.source}: mechanism '{mech.name}': field 'params.{key}' "
-                            f"must be > 0, got {value!r}")
-    return value
-
-
-def dimensions(mech: Mechanism, key: str, default: Sequence[float]) -> tuple[float, ...]:
-    """A list parameter of positive lengths, e.g. size_m: [depth, width, height]."""
-    value = mech.params.get(key, list(default))
-    if not (isinstance(value, list) and len(value) == len(default)
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in value)):
-        raise HomeFileError(f"{mech.ctx.source}: mechanism '{mech.name}': field 'params.{key}' "
-                            f"must be a list of {len(default)} positive numbers (m), got {value!r}")
-    return tuple(float(v) for v in value)
+    @field_validator("controls")
+    @classmethod
+    def _room(cls, room: str | None, info: ValidationInfo) -> str | None:
+        rooms = (info.context or {}).get("rooms")
+        if room is not None and rooms is not None and room not in rooms:
+            raise ValueError(f"the home has no room '{room}'; name one of its rooms: "
+                             f"{', '.join(dict.fromkeys(rooms)) or 'it has none'}")
+        return room
 
 
 class BistableSwitch(Mechanism):
@@ -191,12 +183,11 @@ class BistableSwitch(Mechanism):
 
     The detent is a position motor aimed at the nearer end stop with a small force cap: pushed
     past the centre, the switch is carried to the other stop and stays there; pushed less, it
-    returns. "On" is the positive end (lever up, rocker top pressed). Params: `controls` (a room
-    whose light follows the switch, optional), `actuation_force_n` (what it takes at the press
-    point, default 3 N), `on` (initial state when it controls no room).
+    returns. "On" is the positive end (lever up, rocker top pressed). Params: SwitchParams.
     """
 
     JOINT = 0
+    params: SwitchParams
     body: int
     throw_rad: float                 # each end stop is at ±throw_rad
     # Where and which way to press to turn it "on" / "off": (point, direction) in the link frame.
@@ -208,16 +199,8 @@ class BistableSwitch(Mechanism):
         """Build the plate and the moving part; set body, throw_rad, press_local, press_arm_m."""
 
     def build(self) -> None:
-        self.controls = self.param("controls", "", str) or None
-        if self.controls is not None:
-            try:
-                self.ctx.home.room(self.controls)
-            except KeyError:
-                known = ", ".join(r.name for r in self.ctx.home.rooms)
-                raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field "
-                                    f"'params.controls' names no room ({self.controls!r}); "
-                                    f"rooms: {known}") from None
-        force = positive(self, "actuation_force_n", 3.0)
+        self.controls = self.params.controls
+        force = self.params.actuation_force_n
         self._make_body()
         self.bodies.append(self.body)
         self.detent_torque_nm = force * self.press_arm_m
@@ -227,10 +210,7 @@ class BistableSwitch(Mechanism):
         p.changeDynamics(self.body, self.JOINT, localInertiaDiagonal=[SWITCH_INERTIA_KGM2] * 3,
                          jointDamping=SWITCH_DAMPING_NMS, physicsClientId=c)
         set_limits(c, self.body, self.JOINT, -self.throw_rad, self.throw_rad)
-        on = self.ctx.home.room(self.controls).light_on if self.controls else self.params.get("on", False)
-        if not isinstance(on, bool):
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field 'params.on' "
-                                f"must be true or false, got {on!r}")
+        on = self.ctx.home.room(self.controls).light_on if self.controls else self.params.on
         p.resetJointState(self.body, self.JOINT, self.throw_rad if on else -self.throw_rad,
                           physicsClientId=c)
         self._side = 0

@@ -8,13 +8,17 @@ in front of the surface it is stuck on, or the surface hides it.
 """
 from __future__ import annotations
 
+import difflib
 from typing import Any
 
 import cv2
 import numpy as np
+from pydantic import Field, field_validator, model_validator
 
+from rosco.schema import FieldError, StrictModel
 from sim_bridge.assets.textures import textured_quad
-from sim_bridge.world.core import HomeFileError, Mechanism, register
+from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive
 
 PIXELS_PER_MODULE = 64
 QUIET_ZONE_MODULES = 1  # white margin around the black border, in marker modules
@@ -24,6 +28,38 @@ QUIET_ZONE_MODULES = 1  # white margin around the black border, in marker module
 # grey levels. Worst of views within 30° of the normal, 10 cm tag, 640x480, sub-pixel corners:
 # 3 mm / 0.4° at 0.6 m, 9 mm / 0.7° at 1 m, 18 mm / 0.9° at 1.5 m.
 BLUR_SIGMA_MODULES = 0.08
+
+
+DICTIONARIES = sorted(name for name in dir(cv2.aruco)
+                      if name.startswith("DICT_") and isinstance(getattr(cv2.aruco, name), int))
+
+
+def dictionary_size(name: str) -> int:
+    """How many markers an ArUco dictionary has (ids 0..size-1)."""
+    return cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name)).bytesList.shape[0]
+
+
+class ArucoTagParams(StrictModel):
+    id: int = Field(ge=0, description="the marker's id in its dictionary, a whole number")
+    size_m: Positive = Field(description="the side of the marker's black square in m")
+    dictionary: str = Field("DICT_4X4_50", description="OpenCV's name of the marker's ArUco dictionary")
+
+    @field_validator("dictionary")
+    @classmethod
+    def _known(cls, name: str) -> str:
+        if name not in DICTIONARIES:
+            close = difflib.get_close_matches(name, DICTIONARIES, n=1)
+            raise ValueError(f"OpenCV has no ArUco dictionary '{name}'; "
+                             + (f"did you mean '{close[0]}'?" if close else "e.g. DICT_4X4_50"))
+        return name
+
+    @model_validator(mode="after")
+    def _id_in_dictionary(self) -> "ArucoTagParams":
+        count = dictionary_size(self.dictionary)
+        if self.id >= count:
+            raise FieldError(f"must be 0..{count - 1} for {self.dictionary}, got {self.id}; give an id of "
+                             f"that dictionary", "id")
+        return self
 
 
 def marker_image(dictionary_name: str, marker_id: int) -> tuple[np.ndarray, float]:
@@ -40,24 +76,16 @@ def marker_image(dictionary_name: str, marker_id: int) -> tuple[np.ndarray, floa
 
 @register
 class ArucoTag(Mechanism):
-    """params: id (int), size_m (side of the black square, m), dictionary (default DICT_4X4_50)."""
+    """A marker of `dictionary` with `id`, its black square `size_m` on a side."""
 
     kind = "aruco_tag"
+    Params = ArucoTagParams
+    params: ArucoTagParams
 
     def build(self) -> None:
-        self.marker_id = self.param("id", kind=int)
-        self.size_m = self.param("size_m")
-        self.dictionary = self.param("dictionary", "DICT_4X4_50", kind=str)
-        where = f"{self.ctx.source}: mechanism '{self.name}'"
-        if not isinstance(getattr(cv2.aruco, self.dictionary, None), int) or not self.dictionary.startswith("DICT_"):
-            raise HomeFileError(f"{where}: field 'params.dictionary': unknown ArUco dictionary "
-                                f"{self.dictionary!r} (e.g. DICT_4X4_50)")
-        count = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary)).bytesList.shape[0]
-        if not 0 <= self.marker_id < count:
-            raise HomeFileError(f"{where}: field 'params.id' must be in 0..{count - 1} "
-                                f"for {self.dictionary}, got {self.marker_id}")
-        if self.size_m <= 0:
-            raise HomeFileError(f"{where}: field 'params.size_m' must be positive, got {self.size_m}")
+        self.marker_id = self.params.id
+        self.size_m = self.params.size_m
+        self.dictionary = self.params.dictionary
         image, ratio = marker_image(self.dictionary, self.marker_id)
         self.bodies.append(textured_quad(self.ctx.client, image, self.size_m * ratio,
                                          self.pose.xyz, self.pose.quat,

@@ -7,19 +7,23 @@ behavior has to cope with a bar, a knob and a lip.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import pybullet as p
+from pydantic import Field, model_validator
 
+from rosco.schema import FieldError, StrictModel
 from sim_bridge.mechanisms._shapes import (ALONG_X, ALONG_Y, LIGHT_WOOD, METAL, WOOD, Link, Part,
-                                           Vec3, articulated, box_between, cylinder, dimensions,
-                                           friction, joint_position, positive, set_limits)
-from sim_bridge.world.core import HomeFileError, Mechanism, register
+                                           Vec3, articulated, box_between, cylinder, friction,
+                                           joint_position, set_limits)
+from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive, Size3
 
 BOARD_M = 0.018            # carcass board thickness
 FRONT_M = 0.020            # drawer front thickness (an overlay front, outside the carcass)
 GAP_M = 0.003              # clearance around each drawer front
-HANDLES = ("bar", "knob", "lip")
+MIN_SLOT_M = 0.08          # the least height of a drawer's share of the front
+TRAY_MARGIN_M = 0.03       # a drawer at its stop keeps this much of its tray inside
 
 
 def _handle(style: str, slot_h: float) -> tuple[list[Part], Vec3]:
@@ -55,26 +59,65 @@ def _drawer(slot_h: float, tray_d: float, half_w: float) -> list[Part]:
     ]
 
 
+class Drawer(StrictModel):
+    name: str = Field(min_length=1, description="the drawer's name (its key in the chest's state)")
+    handle: Literal["bar", "knob", "lip"] = Field("bar", description="its handle: bar, knob or lip")
+
+
+class ChestOfDrawersParams(StrictModel):
+    size_m: Size3 = Field([0.45, 0.8, 1.05], description="the chest's [depth, width, height] in m")
+    plinth_m: Positive = Field(0.30, description="the height in m of the plinth under the lowest drawer")
+    travel_m: Positive = Field(0.35, description="how far in m each drawer slides out to its stop")
+    friction_n: Positive = Field(8.0, description="each drawer's sliding friction in N")
+    drawer_mass_kg: Positive = Field(2.0, description="each drawer's mass in kg")
+    drawers: list[Drawer] = Field([Drawer(name="top", handle="bar"), Drawer(name="bottom", handle="knob")],
+                                  min_length=1, description="the drawers from the top down, a list of {name, handle}")
+
+    @model_validator(mode="after")
+    def _fits(self) -> "ChestOfDrawersParams":
+        names = [drawer.name for drawer in self.drawers]
+        for index, name in enumerate(names):
+            if name in names[:index]:
+                raise FieldError(f"a second drawer named '{name}'; give each drawer its own name",
+                                 "drawers", index, "name")
+        depth, height = self.size_m[0], self.size_m[2]
+        if self.slot_m < MIN_SLOT_M:
+            raise FieldError(f"{len(self.drawers)} drawers leave each {self.slot_m:.3f} m of the front "
+                             f"(under {MIN_SLOT_M} m) on a chest {height} m high with a {self.plinth_m} m "
+                             f"plinth; use fewer drawers, a taller chest or a lower plinth", "drawers")
+        if self.travel_m > self.tray_m - TRAY_MARGIN_M:
+            raise FieldError(f"a drawer {self.tray_m:.3f} m deep (a chest {depth} m deep) cannot slide out "
+                             f"{self.travel_m} m; give at most {self.tray_m - TRAY_MARGIN_M:.3f}", "travel_m")
+        return self
+
+    @property
+    def slot_m(self) -> float:
+        """Each drawer's share of the front's height."""
+        return (self.size_m[2] - BOARD_M - self.plinth_m) / len(self.drawers)
+
+    @property
+    def tray_m(self) -> float:
+        """The depth of a drawer's tray."""
+        return self.size_m[0] - BOARD_M - 0.02
+
+
 @register
 class ChestOfDrawers(Mechanism):
-    """params: size_m [depth, width, height], plinth_m, travel_m, friction_n, drawer_mass_kg,
-    drawers: [{name, handle: bar | knob | lip}, ...] from the top down. state: {drawer: extension_m}."""
+    """Drawers stacked from the top down, each with its handle. state: {drawer: extension_m}."""
 
     kind = "chest_of_drawers"
+    Params = ChestOfDrawersParams
+    params: ChestOfDrawersParams
 
     def build(self) -> None:
-        depth, width, height = dimensions(self, "size_m", (0.45, 0.8, 1.05))
-        plinth = positive(self, "plinth_m", 0.30)
-        self.travel_m = positive(self, "travel_m", 0.35)
-        self.friction_n = positive(self, "friction_n", 8.0)
-        mass = positive(self, "drawer_mass_kg", 2.0)
-        drawers = self._drawers()
-        slot_h = (height - BOARD_M - plinth) / len(drawers)     # each drawer's share of the front
-        tray_d = depth - BOARD_M - 0.02
-        if slot_h < 0.08 or self.travel_m > tray_d - 0.03:
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': {len(drawers)} drawers "
-                                f"of travel {self.travel_m} m do not fit a chest of size "
-                                f"{[depth, width, height]} with plinth {plinth} m")
+        depth, width, height = self.params.size_m
+        plinth = self.params.plinth_m
+        self.travel_m = self.params.travel_m
+        self.friction_n = self.params.friction_n
+        mass = self.params.drawer_mass_kg
+        drawers = [(drawer.name, drawer.handle) for drawer in self.params.drawers]
+        slot_h = self.params.slot_m
+        tray_d = self.params.tray_m
         d, w = depth / 2, width / 2
         carcass = [
             box_between((-d, -w, 0.0), (-d + BOARD_M, w, height), WOOD),           # back
@@ -105,25 +148,6 @@ class ChestOfDrawers(Mechanism):
         for joint in self.joints.values():
             set_limits(c, self.body, joint, 0.0, self.travel_m)
             friction(c, self.body, joint, self.friction_n)
-
-    def _drawers(self) -> list[tuple[str, str]]:
-        entries = self.params.get("drawers", [{"name": "top", "handle": "bar"},
-                                              {"name": "bottom", "handle": "knob"}])
-        field = f"{self.ctx.source}: mechanism '{self.name}': field 'params.drawers"
-        if not isinstance(entries, list) or not entries:
-            raise HomeFileError(f"{field}' must be a non-empty list of {{name, handle}}")
-        drawers = []
-        for i, entry in enumerate(entries):
-            if not isinstance(entry, dict) or not entry.get("name"):
-                raise HomeFileError(f"{field}[{i}]' must be a mapping with a 'name'")
-            handle = entry.get("handle", "bar")
-            if handle not in HANDLES:
-                raise HomeFileError(f"{field}[{i}].handle' must be one of {', '.join(HANDLES)}, "
-                                    f"got {handle!r}")
-            drawers.append((str(entry["name"]), handle))
-        if len({name for name, _ in drawers}) != len(drawers):
-            raise HomeFileError(f"{field}': drawer names must be unique")
-        return drawers
 
     def state(self) -> dict[str, Any]:
         return {name: joint_position(self.ctx.client, self.body, joint)

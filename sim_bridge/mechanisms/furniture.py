@@ -11,10 +11,12 @@ from abc import abstractmethod
 from typing import Any
 
 import pybullet as p
+from pydantic import Field
 
-from sim_bridge.mechanisms._shapes import (DARK, WOOD, Part, articulated, box, box_between,
-                                           cylinder, dimensions, positive)
+from rosco.schema import StrictModel
+from sim_bridge.mechanisms._shapes import DARK, WOOD, Part, articulated, box, box_between, cylinder
 from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive, Size3
 
 TOP_M = 0.03               # table top thickness
 LEG_M = 0.05               # square legs
@@ -44,14 +46,20 @@ class _Furniture(Mechanism):
         return sorted(names)
 
 
+class TableParams(StrictModel):
+    size_m: Size3 = Field([0.6, 1.0, 0.74], description="the table's [depth, width, height] in m")
+
+
 @register
 class Table(_Furniture):
-    """params: size_m [depth, width, height]. state: {on_top: [graspable names]}."""
+    """A four-legged table. state: {on_top: [graspable names]}."""
 
     kind = "table"
+    Params = TableParams
+    params: TableParams
 
     def build(self) -> None:
-        depth, width, height = dimensions(self, "size_m", (0.6, 1.0, 0.74))
+        depth, width, height = self.params.size_m
         self.size = (depth, width, height)
         d, w = depth / 2, width / 2
         parts = [box_between((-d, -w, height - TOP_M), (d, w, height), WOOD)]
@@ -69,15 +77,22 @@ class Table(_Furniture):
         return {"on_top": self._held_objects()}
 
 
+class TrashCanParams(StrictModel):
+    radius_m: Positive = Field(0.16, description="the can's radius in m")
+    height_m: Positive = Field(0.40, description="the can's height in m")
+
+
 @register
 class TrashCan(_Furniture):
-    """params: radius_m, height_m. state: {contents: [graspable names]}."""
+    """An open round bin. state: {contents: [graspable names]}."""
 
     kind = "trash_can"
+    Params = TrashCanParams
+    params: TrashCanParams
 
     def build(self) -> None:
-        self.radius_m = positive(self, "radius_m", 0.16)
-        self.height_m = positive(self, "height_m", 0.40)
+        self.radius_m = self.params.radius_m
+        self.height_m = self.params.height_m
         r, h = self.radius_m, self.height_m
         stave_half_w = math.pi * r / BIN_STAVES * 1.05
         parts = [cylinder(r, BIN_WALL_M, (0.0, 0.0, BIN_WALL_M / 2), rgba=DARK)]

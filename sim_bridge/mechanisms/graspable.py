@@ -6,34 +6,42 @@ held.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import pybullet as p
+from pydantic import Field
 
-from sim_bridge.mechanisms._shapes import choice, positive
-from sim_bridge.world.core import HomeFileError, Mechanism, register
+from rosco.schema import StrictModel
+from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import RGBA, Positive
 
 RESTING_GAP_M = 0.001      # spawn just above the support so it settles instead of popping out
 
 
+class GraspableParams(StrictModel):
+    shape: Literal["box", "cylinder"] = Field("box", description="box or cylinder")
+    width_m: Positive = Field(0.06, description="its width (a box's side, a cylinder's diameter) in m")
+    height_m: Positive = Field(0.12, description="its height in m")
+    mass_kg: Positive = Field(0.2, description="its mass in kg")
+    friction: Positive = Field(1.0, description="its lateral friction coefficient")
+    rgba: RGBA = Field([0.9, 0.45, 0.1, 1.0], description="its colour [r, g, b, a], each 0..1")
+
+
 @register
 class Graspable(Mechanism):
-    """params: shape (box | cylinder), width_m, height_m, mass_kg, friction, rgba.
-    state: {xyz}."""
+    """A box or a cylinder standing on its base. state: {xyz}."""
 
     kind = "graspable"
+    Params = GraspableParams
+    params: GraspableParams
 
     def build(self) -> None:
-        shape = choice(self, "shape", ("box", "cylinder"), "box")
-        width = positive(self, "width_m", 0.06)
-        height = positive(self, "height_m", 0.12)
-        mass = positive(self, "mass_kg", 0.2)
-        mu = positive(self, "friction", 1.0)
-        rgba = self.params.get("rgba", [0.9, 0.45, 0.1, 1.0])
-        if not (isinstance(rgba, list) and len(rgba) == 4
-                and all(isinstance(v, (int, float)) and 0 <= v <= 1 for v in rgba)):
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field 'params.rgba' "
-                                f"must be [r, g, b, a] in 0..1, got {rgba!r}")
+        shape = self.params.shape
+        width = self.params.width_m
+        height = self.params.height_m
+        mass = self.params.mass_kg
+        mu = self.params.friction
+        rgba = self.params.rgba
         c = self.ctx.client
         if shape == "box":
             half = [width / 2, width / 2, height / 2]

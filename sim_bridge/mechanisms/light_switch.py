@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import pybullet as p
+from pydantic import Field
 
-from sim_bridge.mechanisms._shapes import (ALONG_X, DARK, WHITE, BistableSwitch, Link, articulated,
-                                           box, box_between, choice, cylinder)
+from sim_bridge.mechanisms._shapes import (ALONG_X, DARK, WHITE, BistableSwitch, Link, SwitchParams,
+                                           articulated, box, box_between, cylinder)
 from sim_bridge.world.core import register
 
 PLATE_THICKNESS_M = 0.006
@@ -38,14 +40,20 @@ STYLES = {
 }
 
 
+class LightSwitchParams(SwitchParams):
+    style: Literal["toggle", "big_toggle", "paddle"] = Field("toggle", description="the lever's style")
+
+
 @register
 class LightSwitch(BistableSwitch):
-    """params: style (toggle | big_toggle | paddle), controls (room), actuation_force_n."""
+    """A lever of one of STYLES."""
 
     kind = "light_switch"
+    Params = LightSwitchParams
+    params: LightSwitchParams
 
     def _make_body(self) -> None:
-        self.style = choice(self, "style", tuple(STYLES), "toggle")
+        self.style = self.params.style
         s = STYLES[self.style]
         plate_w, plate_h = s.plate_m
         base = [

@@ -10,11 +10,13 @@ from __future__ import annotations
 from typing import Any
 
 import pybullet as p
+from pydantic import Field
 
+from rosco.schema import StrictModel
 from sim_bridge.mechanisms._shapes import (ALONG_Y, LIGHT_WOOD, METAL, Link, Vec3, articulated,
-                                           box_between, cylinder, dimensions, friction,
-                                           joint_position, positive, set_limits)
+                                           box_between, cylinder, friction, joint_position, set_limits)
 from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive, Size2
 
 THICKNESS_M = 0.04
 FLOOR_GAP_M = 0.01
@@ -24,18 +26,26 @@ HANDLE_STANDOFF_M = 0.05
 JOINT = 0
 
 
+class LockedDoorParams(StrictModel):
+    size_m: Size2 = Field([0.86, 2.0], description="the door leaf's [width, height] in m")
+    mass_kg: Positive = Field(15.0, description="the leaf's mass in kg")
+    hinge_friction_nm: Positive = Field(1.0, description="the hinge's friction torque in N m")
+    open_limit_rad: Positive = Field(1.7, description="how far in rad the door opens once unlocked")
+
+
 @register
 class LockedDoor(Mechanism):
-    """params: size_m [width, height], mass_kg, hinge_friction_nm, open_limit_rad.
-    state: {angle_rad, locked}."""
+    """A door a button unlocks. state: {angle_rad, locked}."""
 
     kind = "locked_door"
+    Params = LockedDoorParams
+    params: LockedDoorParams
 
     def build(self) -> None:
-        width, height = dimensions(self, "size_m", (0.86, 2.0))
-        mass = positive(self, "mass_kg", 15.0)
-        self.friction_nm = positive(self, "hinge_friction_nm", 1.0)
-        self.open_limit_rad = positive(self, "open_limit_rad", 1.7)
+        width, height = self.params.size_m
+        mass = self.params.mass_kg
+        self.friction_nm = self.params.hinge_friction_nm
+        self.open_limit_rad = self.params.open_limit_rad
         t = THICKNESS_M / 2
         z = HANDLE_HEIGHT_M - FLOOR_GAP_M
         x_grip = width - HANDLE_INSET_M

@@ -17,10 +17,12 @@ from typing import Any
 import cv2
 import numpy as np
 import pybullet as p
+from pydantic import Field
 from skimage import data as skimage_data
 
+from rosco.schema import FiniteFloat, StrictModel
 from sim_bridge.assets.textures import textured_quad
-from sim_bridge.world.core import HomeFileError, Mechanism, Pose, register
+from sim_bridge.world.core import Mechanism, Pose, register
 
 COUCH_RGBA = (0.33, 0.4, 0.52, 1.0)
 CUSHION_RGBA = (0.38, 0.46, 0.58, 1.0)
@@ -65,17 +67,21 @@ def face_image() -> np.ndarray:
     return cv2.resize(crop, (FACE_TEXTURE_PX, FACE_TEXTURE_PX), interpolation=cv2.INTER_AREA)
 
 
+class SeatedPersonParams(StrictModel):
+    length_m: FiniteFloat = Field(1.9, ge=MIN_COUCH_LENGTH_M,
+                                  description="the couch's length in m (it seats the person with room to spare)")
+
+
 @register
 class SeatedPerson(Mechanism):
-    """A couch (params: length_m, default 1.9) with a person seated at its centre."""
+    """A couch with a person seated at its centre."""
 
     kind = "seated_person"
+    Params = SeatedPersonParams
+    params: SeatedPersonParams
 
     def build(self) -> None:
-        self.length_m = self.param("length_m", 1.9)
-        if self.length_m < MIN_COUCH_LENGTH_M:
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field 'params.length_m' must be "
-                                f"at least {MIN_COUCH_LENGTH_M} (room for the person), got {self.length_m}")
+        self.length_m = self.params.length_m
         self._build_couch()
         self._build_body()
         self.hand = np.array(self._world(HAND_OUT))

@@ -7,14 +7,16 @@ its travel the button is pressed and unlocks the mechanism named by `unlocks`.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 import pybullet as p
+from pydantic import Field, ValidationInfo, field_validator
 
+from rosco.schema import FiniteFloat, StrictModel
 from sim_bridge.mechanisms._shapes import (ALONG_X, DARK, METAL, Link, Vec3, articulated,
-                                           box_between, cylinder, joint_position, positive,
-                                           set_limits)
-from sim_bridge.world.core import HomeFileError, Mechanism, register
+                                           box_between, cylinder, joint_position, set_limits)
+from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive
 
 PLATE_M = 0.006
 HOUSING_M = 0.012          # the cap sits in a housing this far off the wall
@@ -25,27 +27,42 @@ CAP_DAMPING_NSM = 20.0     # a button's travel takes tens of ms, and it stops cl
 JOINT = 0
 
 
+class PushButtonParams(StrictModel):
+    unlocks: str = Field(description="the name of a lockable mechanism (a locked_door) declared before the button")
+    travel_m: Positive = Field(0.008, description="how far in m the cap goes in")
+    spring_force_n: Positive = Field(4.0, description="the force in N it takes to press the cap in")
+    trigger_fraction: Annotated[FiniteFloat, Field(gt=0, le=1)] = Field(
+        0.7, description="the part (0..1] of its travel past which the button is pressed")
+
+    @field_validator("unlocks")
+    @classmethod
+    def _lockable(cls, name: str, info: ValidationInfo) -> str:
+        declared = (info.context or {}).get("declared")
+        if declared is None or callable(getattr(declared.get(name), "unlock", None)):
+            return name
+        if name in declared:
+            why = f"'{name}' is a {declared[name].kind}, which cannot be unlocked"
+        else:
+            why = f"no mechanism named '{name}' is declared before the button"
+        lockable = [other for other, kind in declared.items() if callable(getattr(kind, "unlock", None))]
+        advice = (f"name one of: {', '.join(lockable)}" if lockable else
+                  "declare a lockable mechanism (e.g. a locked_door) before the button")
+        raise ValueError(f"{why}; {advice}")
+
+
 @register
 class PushButton(Mechanism):
-    """params: unlocks (a mechanism declared before it, with unlock()), travel_m, spring_force_n,
-    trigger_fraction. state: {pressed}."""
+    """A momentary button that unlocks `unlocks`. state: {pressed}."""
 
     kind = "push_button"
+    Params = PushButtonParams
+    params: PushButtonParams
 
     def build(self) -> None:
-        target = self.param("unlocks", kind=str)
-        door = self.ctx.home.mechanisms.get(target)
-        if door is None or not callable(getattr(door, "unlock", None)):
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field 'params.unlocks' "
-                                f"must name a lockable mechanism declared before it, got {target!r}")
-        self.door = door
-        self.travel_m = positive(self, "travel_m", 0.008)
-        self.spring_force_n = positive(self, "spring_force_n", 4.0)
-        fraction = positive(self, "trigger_fraction", 0.7)
-        if fraction > 1.0:
-            raise HomeFileError(f"{self.ctx.source}: mechanism '{self.name}': field "
-                                f"'params.trigger_fraction' must be in (0, 1], got {fraction}")
-        self.trigger_m = fraction * self.travel_m
+        self.door = self.ctx.home.mechanisms[self.params.unlocks]
+        self.travel_m = self.params.travel_m
+        self.spring_force_n = self.params.spring_force_n
+        self.trigger_m = self.params.trigger_fraction * self.travel_m
         base = [box_between((0.0, -0.04, -0.06), (PLATE_M, 0.04, 0.06), METAL),
                 box_between((PLATE_M, -0.025, -0.025), (HOUSING_M, 0.025, 0.025), DARK)]
         cap = Link([cylinder(CAP_RADIUS_M, CAP_LENGTH_M, (CAP_LENGTH_M / 2, 0.0, 0.0), ALONG_X,

@@ -12,10 +12,13 @@ from __future__ import annotations
 from typing import Any
 
 import pybullet as p
+from pydantic import Field
 
+from rosco.schema import StrictModel
 from sim_bridge.mechanisms._shapes import (METAL, WHITE, Link, Vec3, articulated, box_between,
-                                           cylinder, dimensions, joint_position, positive, set_limits)
+                                           cylinder, joint_position, set_limits)
 from sim_bridge.world.core import Mechanism, register
+from sim_bridge.world.files import Positive, Size3
 
 WALL_M = 0.04              # cabinet wall thickness
 DOOR_M = 0.05              # door thickness
@@ -27,20 +30,31 @@ CLOSING_SPEED = 3.0        # rad/s the latch drives toward; its torque cap is wh
 JOINT = 0
 
 
+class RefrigeratorParams(StrictModel):
+    size_m: Size3 = Field([0.65, 0.70, 1.75], description="the cabinet's [depth, width, height] in m")
+    door_mass_kg: Positive = Field(8.0, description="the door's mass in kg")
+    latch_force_n: Positive = Field(40.0, description="the force in N at the handle, perpendicular to "
+                                                      "the door, that breaks the latch")
+    latch_angle_rad: Positive = Field(0.087, description="how far in rad from closed the latch pulls")
+    hinge_friction_nm: Positive = Field(1.0, description="the hinge's friction torque in N m")
+    open_limit_rad: Positive = Field(1.9, description="how far in rad the door opens")
+
+
 @register
 class Refrigerator(Mechanism):
-    """params: size_m [depth, width, height], door_mass_kg, latch_force_n, latch_angle_rad,
-    hinge_friction_nm, open_limit_rad. state: {door_angle_rad, latched}."""
+    """A fridge with a latched door. state: {door_angle_rad, latched}."""
 
     kind = "refrigerator"
+    Params = RefrigeratorParams
+    params: RefrigeratorParams
 
     def build(self) -> None:
-        depth, width, height = dimensions(self, "size_m", (0.65, 0.70, 1.75))
-        mass = positive(self, "door_mass_kg", 8.0)
-        self.latch_force_n = positive(self, "latch_force_n", 40.0)
-        self.latch_angle_rad = positive(self, "latch_angle_rad", 0.087)
-        self.friction_nm = positive(self, "hinge_friction_nm", 1.0)
-        self.open_limit_rad = positive(self, "open_limit_rad", 1.9)
+        depth, width, height = self.params.size_m
+        mass = self.params.door_mass_kg
+        self.latch_force_n = self.params.latch_force_n
+        self.latch_angle_rad = self.params.latch_angle_rad
+        self.friction_nm = self.params.hinge_friction_nm
+        self.open_limit_rad = self.params.open_limit_rad
         d, w = depth / 2, width / 2
         cabinet = [
             box_between((-d, -w, 0.0), (-d + WALL_M, w, height), WHITE),              # back

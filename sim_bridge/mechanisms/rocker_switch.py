@@ -6,11 +6,13 @@ is on the wall surface at the switch's height, +x out of the wall into the room.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import pybullet as p
+from pydantic import Field
 
-from sim_bridge.mechanisms._shapes import (DARK, WHITE, BistableSwitch, Link, articulated, box,
-                                           box_between, choice)
+from sim_bridge.mechanisms._shapes import (DARK, WHITE, BistableSwitch, Link, SwitchParams, articulated,
+                                           box, box_between)
 from sim_bridge.world.core import register
 
 PLATE_THICKNESS_M = 0.006
@@ -34,14 +36,20 @@ STYLES = {
 }
 
 
+class RockerSwitchParams(SwitchParams):
+    style: Literal["decora", "mini"] = Field("decora", description="the rocker's style")
+
+
 @register
 class RockerSwitch(BistableSwitch):
-    """params: style (decora | mini), controls (room, optional), actuation_force_n, on."""
+    """A rocker of one of STYLES."""
 
     kind = "rocker_switch"
+    Params = RockerSwitchParams
+    params: RockerSwitchParams
 
     def _make_body(self) -> None:
-        self.style = choice(self, "style", tuple(STYLES), "decora")
+        self.style = self.params.style
         s = STYLES[self.style]
         plate_w, plate_h = s.plate_m
         # The pivot stands off the wall far enough that the pressed-in edge never reaches it.

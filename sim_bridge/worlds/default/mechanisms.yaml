@@ -43,7 +43,7 @@ mechanisms:
   - name: living_rocker              # wall x = 5, north of the kitchen doorway, facing -x; robot at (4.35, 2.9)
     kind: rocker_switch
     pose: {xyz: [4.95, 2.9, 1.15], rpy_deg: [0, 0, 180]}
-    params: {style: decora, on: false}
+    params: {style: decora, "on": false}
     attached:
       - {kind: aruco_tag, pose: {xyz: [0.002, -0.13, 0.10], rpy_deg: [90, 0, 90]}, params: {id: 4, size_m: 0.10}}
 

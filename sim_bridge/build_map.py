@@ -89,9 +89,8 @@ def build(home_name: str = "default", resolution: float = RESOLUTION_M) -> Occup
     try:
         home = Home(client, home_name)
         p.performCollisionDetection(physicsClientId=client)  # rays see bodies at their placed bounds
-        floor = home.spec.get("floor", {})
-        size = [float(v) for v in floor.get("size", [20.0, 20.0])]
-        center = [float(v) for v in floor.get("center", [size[0] / 2, size[1] / 2])]
+        size = list(home.floor_spec.size)
+        center = list(home.floor_spec.center or [size[0] / 2, size[1] / 2])
         lo = [math.floor((c - s / 2 - MARGIN_M) / resolution) * resolution for c, s in zip(center, size)]
         hi = [math.ceil((c + s / 2 + MARGIN_M) / resolution) * resolution for c, s in zip(center, size)]
         cols, rows = (int(round((h - l) / resolution)) for l, h in zip(lo, hi))

@@ -126,7 +126,7 @@ class Home:
         self.file = _home_file(name_or_path)
         self.rng = np.random.default_rng(seed)
         world = read_world(self.file, mechanism_kinds())
-        self.spec = world.data          # home.yaml's checked data, as written
+        self.floor_spec = world.home.floor
         self.name = world.home.name or self.file.parent.name
         self.site = _site_of(name_or_path, self.file, self.name)
         self.rooms = [Room(r.name, tuple(r.bounds), r.light_on) for r in world.home.rooms]

@@ -187,9 +187,8 @@ class Declaration:
 
 @dataclass(frozen=True)
 class World:
-    """A home's checked files: the home file's data and model, and every entry to build."""
+    """A home's checked files: the home file's model, and every entry to build."""
 
-    data: LineDict
     home: HomeFile
     declarations: list[Declaration]
 
@@ -288,7 +287,7 @@ class _Reader:
             raise HomeFileError([line for found in self.problems.values()
                                  for line in sorted(found, key=_line)])
         declarations = [d for path, _, model in files for d in self._declarations(path, model.mechanisms)]
-        return World(data, home, declarations)
+        return World(home, declarations)
 
     def _load(self, path: Path, expect: str) -> LineDict:
         try:

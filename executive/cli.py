@@ -10,6 +10,7 @@ import uuid
 from contextlib import ExitStack
 from pathlib import Path
 
+from executive import confine
 from executive.behavior import BehaviorError, load_behavior
 from executive.blocks import registry
 from executive.schema import behavior_schema
@@ -114,7 +115,8 @@ def run_behavior(args: argparse.Namespace) -> int:
             args.file = found
     if args.file is None:
         raise UserError("name a behavior file, or --deployment NAME")
-    behavior = load_behavior(args.file.resolve())  # BehaviorError: printed, exit 2, nothing runs
+    path = _runnable(args.file)
+    behavior = load_behavior(path)  # BehaviorError: printed, exit 2, nothing runs
     if args.node and args.node not in dict(behavior.walk()):
         raise UserError(f"{args.file}: no node '{args.node}'; nodes: {', '.join(p for p, _ in behavior.walk())}")
     with ExitStack() as stack:
@@ -125,7 +127,7 @@ def run_behavior(args: argparse.Namespace) -> int:
             stack.enter_context(launched(args.launch))
         bus = stack.enter_context(Bus("rosco-run"))
         follower = StatusFollower(bus)
-        run_id = start_run(bus, follower, args.file, node=args.node, step=args.step,
+        run_id = start_run(bus, follower, path, node=args.node, step=args.step,
                            deployment=args.deployment, home=args.home)
         if args.step:
             print("step mode: `rosco step` starts the next node, `rosco continue` runs the rest", flush=True)
@@ -134,7 +136,10 @@ def run_behavior(args: argparse.Namespace) -> int:
 
 def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None = None, step: bool = False,
               deployment: str | None = None, home: str = "default") -> str:
-    """Waits for an idle executive and asks it to run `file`; returns the run's id."""
+    """Waits for an idle executive and asks it to run `file`; returns the run's id.
+
+    The executive reads only files inside its folders (executive.confine): `rosco run` checks
+    that before it gets here, where the person can act on it."""
     deadline = time.monotonic() + EXECUTIVE_WAIT_S
     while follower.latest is None:
         if time.monotonic() > deadline:
@@ -150,6 +155,13 @@ def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None =
     cmd.deployment, cmd.home = deployment or "", home
     bus.publish(COMMAND_CHANNEL, cmd)
     return cmd.run_id
+
+
+def _runnable(file: Path) -> Path:
+    try:
+        return confine.runnable(file, str(file))
+    except confine.OutsideRoots as err:
+        raise UserError(err.reason) from None
 
 
 def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:

@@ -2,8 +2,10 @@
 
 A library entry is one parameterized node (block + params), saved as YAML under
 $ROSCO_HOME/library/, to add to behaviors or run directly. A stub is a saved behavior to start
-a new one from (`rosco new FILE --from STUB`). Every write is atomic: a file is either the old
-one or the new one, never half of each.
+a new one from (`rosco new FILE --from STUB`). Entries and stubs are read only from their own
+folders (a link that leads out is refused, executive.confine); the files an entry or a new
+behavior includes are kept pointing where they pointed, and are checked again when loaded.
+Every write is atomic: a file is either the old one or the new one, never half of each.
 """
 from __future__ import annotations
 
@@ -11,25 +13,28 @@ import argparse
 import difflib
 import os
 import re
+import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from executive import confine
 from executive.behavior import BehaviorError, load_behavior
+from executive.blocks import registry
+from executive.confine import STUBS_DIR, library_dir
 from rosco.errors import UserError
-from rosco.paths import rosco_home
+from rosco.yamlfile import load
 
-STUBS_DIR = Path(__file__).resolve().parents[1] / "behaviors" / "stubs"
 NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
-
-
-def library_dir() -> Path:
-    return rosco_home() / "library"
+ENTRY = "a library entry: a mapping with block and params"
+LINK_OUT = "replace the link with the file itself (nothing was read or written)"
 
 
 def write_atomically(path: Path, text: str) -> None:
+    """Writes `path` through a temporary file in its own folder, then renames it over the old one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
@@ -37,50 +42,86 @@ def write_atomically(path: Path, text: str) -> None:
             out.write(text)
             out.flush()
             os.fsync(out.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, path)   # a link at `path` is replaced itself, never written through
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
 
 
-def _check_name(name: str) -> str:
+def _check_name(name: str, what: str = "name") -> str:
     if not NAME.match(name):
-        raise UserError(f"'{name}' is not a usable name: start with a letter; letters, digits, _ and - only")
+        raise UserError(f"'{name}' is not a usable {what}: start with a letter; letters, digits, _ and - only, "
+                        "at most 48 (nothing was written)")
     return name
 
 
+def _in_library(*parts: str) -> Path:
+    """A path in the library folder, whose folder really is in it (no link leading out)."""
+    path = library_dir().joinpath(*parts)
+    try:
+        confine.resolve_inside(path.parent, [library_dir()], "library files may be in", remedy=LINK_OUT)
+    except confine.OutsideRoots as err:
+        raise err.at(f"library folder {path.parent}") from None
+    return path
+
+
 def _entry_path(name: str) -> Path:
-    return library_dir() / f"{_check_name(name)}.yaml"
+    return _in_library(f"{_check_name(name)}.yaml")
 
 
 def entries() -> dict[str, Path]:
     return {p.stem: p for p in sorted(library_dir().glob("*.yaml"))}
 
 
+def _missing(name: str) -> UserError:
+    close = difflib.get_close_matches(name, list(entries()), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else "; see `rosco library list`"
+    return UserError(f"no library entry '{name}'{hint}")
+
+
+def _read_entry(name: str, path: Path) -> dict[str, Any]:
+    """An entry's data, read only if it is a file in the library folder and names a known block."""
+    try:
+        confine.resolve_inside(path, [library_dir()], "library entries may be in", remedy=LINK_OUT)
+    except confine.OutsideRoots as err:
+        raise err.at(f"library entry '{name}'") from None
+    data = load(path, expect=ENTRY)
+    block = data.get("block")
+    if not isinstance(block, str) or block not in registry():
+        line = data.key_lines.get("block", data.line)
+        raise UserError(f"{path}:{line}: field 'block': unknown block {block!r}; see `rosco blocks`, or "
+                        f"`rosco library remove {name}`")
+    return _plain(data)
+
+
 def get(name: str) -> dict[str, Any]:
     path = _entry_path(name)
-    if not path.is_file():
-        close = difflib.get_close_matches(name, list(entries()), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else "; see `rosco library list`"
-        raise UserError(f"no library entry '{name}'{hint}")
-    return yaml.safe_load(path.read_text())
+    if not os.path.lexists(path):
+        raise _missing(name)
+    return _read_entry(name, path)
 
 
 def add_from_behavior(name: str, file: Path, node: str) -> Path:
-    """Copies a node (its block and parameters as written) of a behavior into the library."""
+    """Copies a node (its block and parameters as written) of a behavior into the library.
+
+    Files it includes are saved as absolute paths, so the entry means the same from the library."""
+    path = _entry_path(name)
     behavior = load_behavior(file)
     states = dict(behavior.walk())
     if node not in states:
         raise UserError(f"{file}: no node '{node}'; nodes: {', '.join(states)}")
-    raw = yaml.safe_load(file.read_text())
-    spec = raw
-    for part in node.split("/"):
-        spec = spec["states"][part] if "states" in spec else spec["machine"]["states"][part]
-    entry = {"format": 1, "name": name, "block": spec["block"], "params": spec.get("params") or {},
+    spec: Any = load(file)
+    parts = node.split("/")
+    for depth, part in enumerate(parts):
+        spec = (spec["states"] if "states" in spec else spec["machine"]["states"])[part]
+        if spec.get("block") == "state_machine" and depth < len(parts) - 1:
+            raise UserError(f"{file}: node '{node}' is in the file '{part}' includes ({spec['params']['file']}): "
+                            f"add it from that file, --node {'/'.join(parts[depth + 1:])}")
+    entry = {"format": 1, "name": name, "block": spec["block"], "params": _plain(spec.get("params") or {}),
              "from": f"{file}:{node}"}
     if "machine" in spec:
-        entry["machine"] = spec["machine"]
-    path = _entry_path(name)
+        entry["machine"] = _plain(spec["machine"])
+    _map_includes(entry, lambda included: str((file.parent / included).resolve()))
     write_atomically(path, yaml.safe_dump(entry, sort_keys=False))
     return path
 
@@ -92,8 +133,8 @@ def as_behavior(name: str) -> str:
     state = {"block": entry["block"], "params": entry.get("params") or {}}
     if "machine" in entry:
         state["machine"] = entry["machine"]
-    from executive.blocks import registry
-
+    # An entry's includes are absolute, or relative to the library folder (written by hand).
+    _map_includes(state, lambda included: str(library_dir() / included))
     block = registry()[entry["block"]]
     state["transitions"] = {o: o if o in outcomes else "aborted" for o in block.all_outcomes() if o != "preempted"}
     return yaml.safe_dump({"format": 1, "name": name, "outcomes": outcomes, "start": name,
@@ -101,21 +142,47 @@ def as_behavior(name: str) -> str:
 
 
 def new_from_stub(file: Path, stub: str) -> Path:
+    """A new behavior file (never over an existing one) from a stub of behaviors/stubs/."""
+    known = sorted(p.stem for p in STUBS_DIR.glob("*.yaml"))
     source = STUBS_DIR / f"{stub}.yaml"
-    if not source.is_file():
-        known = sorted(p.stem for p in STUBS_DIR.glob("*.yaml"))
-        raise UserError(f"no stub '{stub}'; stubs: {', '.join(known)}")
-    if file.exists():
+    if not NAME.match(stub) or not os.path.lexists(source):
+        raise UserError(f"no stub '{stub}'; stubs: {', '.join(known)} (nothing was written)")
+    try:
+        confine.resolve_inside(source, [STUBS_DIR], "stubs may be in", remedy=LINK_OUT)
+    except confine.OutsideRoots as err:
+        raise err.at(f"stub '{stub}'") from None
+    if os.path.lexists(file):
         raise UserError(f"{file} exists already: choose another name (nothing was written)")
-    data = yaml.safe_load(source.read_text())
+    load_behavior(source)   # its own includes checked like any behavior's
+    data = _plain(load(source))
     data["name"] = file.stem
     data["description"] = f"started from the {stub} stub"
     # The stub's includes are relative to the stubs folder: keep them pointing there.
-    for spec in data.get("states", {}).values():
-        if spec.get("block") == "state_machine" and "file" in (spec.get("params") or {}):
-            spec["params"]["file"] = os.path.relpath(STUBS_DIR / spec["params"]["file"], file.parent.resolve())
+    target = file.resolve().parent
+    _map_includes(data, lambda included: os.path.relpath((STUBS_DIR / included).resolve(), target))
     write_atomically(file, yaml.safe_dump(data, sort_keys=False))
     return file
+
+
+def _map_includes(spec: dict[str, Any], change: Callable[[str], str]) -> None:
+    """Rewrites `params.file` of every state_machine in a state or behavior spec, at any depth."""
+    params = spec.get("params")
+    if spec.get("block") == "state_machine" and isinstance(params, dict) and isinstance(params.get("file"), str):
+        params["file"] = change(params["file"])
+    for holder in (spec, spec.get("machine")):
+        states = holder.get("states") if isinstance(holder, dict) else None
+        for state in states.values() if isinstance(states, dict) else ():
+            if isinstance(state, dict):
+                _map_includes(state, change)
+
+
+def _plain(value: Any) -> Any:
+    """Data without the loader's line bookkeeping, for yaml.safe_dump."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -125,7 +192,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add.add_argument("name")
     add.add_argument("--from", dest="file", type=Path, required=True, help="the behavior file")
     add.add_argument("--node", required=True, help="the node's path in it, e.g. grasp or situate/refine")
-    add.set_defaults(func=lambda a: print(f"saved {add_from_behavior(_check_name(a.name), a.file, a.node)}"))
+    add.set_defaults(func=lambda a: print(f"saved {add_from_behavior(a.name, a.file, a.node)}"))
     sub.add_parser("list", help="the saved nodes").set_defaults(func=_list)
     show = sub.add_parser("show", help="a saved node")
     show.add_argument("name")
@@ -139,19 +206,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     new = subparsers.add_parser("new", help="start a new behavior file from a stub")
     new.add_argument("file", type=Path)
     new.add_argument("--from", dest="stub", default="situate", help="the stub (default: situate)")
-    new.set_defaults(func=lambda a: print(f"wrote {new_from_stub(a.file, a.stub)}"))
+    new.set_defaults(func=_new)
 
 
-def _list(_args: argparse.Namespace) -> int:
-    for name, path in entries().items():
-        entry = yaml.safe_load(path.read_text())
-        print(f"{name:<24} {entry.get('block', '?'):<18} {entry.get('from', '')}")
+def _new(args: argparse.Namespace) -> int:
+    path = new_from_stub(args.file, args.stub)
+    print(f"wrote {path}")
+    try:
+        confine.runnable(path)
+    except confine.OutsideRoots as err:
+        print(f"note: to run it, {err.reason}", file=sys.stderr)
     return 0
 
 
+def _list(_args: argparse.Namespace) -> int:
+    bad = 0
+    for name, path in entries().items():
+        try:
+            entry = _read_entry(name, path)
+        except UserError as err:
+            bad += 1
+            print(err, file=sys.stderr)
+            continue
+        print(f"{name:<24} {entry['block']:<18} {entry.get('from', '')}")
+    return 2 if bad else 0
+
+
 def _remove(args: argparse.Namespace) -> int:
-    get(args.name)
-    _entry_path(args.name).unlink()
+    path = _entry_path(args.name)
+    if not os.path.lexists(path):
+        raise _missing(args.name)
+    path.unlink()   # a link is removed itself, never what it points to
     print(f"removed '{args.name}'")
     return 0
 
@@ -159,11 +244,12 @@ def _remove(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from executive.cli import run_behavior
 
-    path = library_dir() / ".runs" / f"{_check_name(args.name)}.yaml"
+    path = _in_library(".runs", f"{_check_name(args.name)}.yaml")
     write_atomically(path, as_behavior(args.name))
     try:
         load_behavior(path)
     except BehaviorError as err:
+        path.unlink()
         raise UserError(f"library entry '{args.name}' is no longer valid:\n{err}") from None
     return run_behavior(argparse.Namespace(file=path, node=None, step=False, launch=None, deployment=None,
                                            home="default"))

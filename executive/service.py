@@ -1,19 +1,24 @@
 """The executive process: runs behaviors on command over LCM and publishes its status.
 
 Commands (`executive/command`): run a behavior file, run one node of it, stop, step,
-continue. Status (`executive/status`, on every change and at 2 Hz): the active node's path
-in the hierarchy, each node's outcome and duration, the reason for an abort.
+continue. A file outside the folders behaviors may be read from (executive.confine), or named
+by a relative path, is refused before it is opened, with the reason in the status. Status
+(`executive/status`, on every change and at 2 Hz): the active node's path in the hierarchy,
+each node's outcome and duration, the reason for an abort.
 """
 from __future__ import annotations
 
 import threading
 import uuid
+from pathlib import Path
 
-from executive.behavior import BehaviorError, load_behavior
+from executive import confine
+from executive.behavior import load_behavior
 from executive.engine import Executor, NodeStatus, run_node
 from executive.services import Services
 from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
 from rosco.channels import DETECT_TAGS
+from rosco.errors import UserError
 from rosco.process import ProcessContext
 
 STATUS_PERIOD_S = 0.5
@@ -51,14 +56,21 @@ class ExecutiveService:
                 return
             run_id = cmd.run_id or uuid.uuid4().hex[:8]
             self._all_nodes = {}
+            try:
+                path = _runnable(cmd)
+            except UserError as err:   # refused before the file is opened: nothing of it is read
+                self.ctx.log.warning("refused '%s': %s", cmd.command, err)
+                self._set(behavior=cmd.file, run_id=run_id, state="idle", active_path="", last_outcome="invalid",
+                          reason=str(err), nodes=[], complete=True)
+                return
             self._set(behavior=cmd.file, run_id=run_id, state="running", active_path="", last_outcome="",
                       reason="", nodes=[], complete=True)
-        threading.Thread(target=self._execute, args=(cmd, run_id), daemon=True, name="run").start()
+        threading.Thread(target=self._execute, args=(cmd, path), daemon=True, name="run").start()
 
-    def _execute(self, cmd: executive_command_t, run_id: str) -> None:
+    def _execute(self, cmd: executive_command_t, path: Path) -> None:
         try:
-            behavior = load_behavior(cmd.file)
-        except BehaviorError as err:
+            behavior = load_behavior(path)
+        except UserError as err:
             self._set(state="idle", last_outcome="invalid", reason=str(err))
             return
         if cmd.deployment:
@@ -148,6 +160,19 @@ class ExecutiveService:
         with self._lock:
             nodes = [_as_msg(n) for n in self._all_nodes.values()] if self._all_nodes else list(self.status.nodes)
             self._set(nodes=nodes, complete=True)
+
+
+def _runnable(cmd: executive_command_t) -> Path:
+    """The command's file, resolved, if the executive may read it (executive.confine); else UserError."""
+    where = f"executive command '{cmd.command}': field 'file'"
+    if not cmd.file:
+        raise UserError(f"{where}: empty; name the behavior file to run")
+    if not Path(cmd.file).is_absolute():
+        raise UserError(f"{where}: '{cmd.file}' is a relative path; send an absolute one (`rosco run` does)")
+    try:
+        return confine.runnable(cmd.file)
+    except confine.OutsideRoots as err:
+        raise err.at(where) from None
 
 
 def _as_msg(node: NodeStatus) -> node_status_t:

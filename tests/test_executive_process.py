@@ -8,8 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-from lcmtypes import executive_command_t, executive_status_t
+import pytest
 
+from lcmtypes import executive_command_t, executive_status_t
 from rosco.bus import Bus
 from tests.support import wait_for
 
@@ -20,7 +21,7 @@ start: nap
 states:
   nap: {block: sleep, params: {seconds: 0.2}, transitions: {succeeded: wait, aborted: aborted}}
   wait: {block: trigger, params: {name: go, timeout: 20}, transitions: {succeeded: hello, aborted: aborted, timed_out: aborted}}
-  hello: {block: speak, params: {text: "all done", wav_file: SPEECH}, transitions: {succeeded: succeeded, aborted: aborted}}
+  hello: {block: speak, params: {text: "all done", wav_file: all_done.wav}, transitions: {succeeded: succeeded, aborted: aborted}}
 """
 LONG = """
 format: 1
@@ -44,9 +45,15 @@ def statuses_once_active(bus: Bus, node: str) -> list[executive_status_t]:
     return statuses
 
 
+@pytest.fixture(autouse=True)
+def behaviors_here(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The executive and `rosco run` read behaviors from the test's folder (executive.confine)."""
+    monkeypatch.setenv("ROSCO_BEHAVIOR_PATH", str(tmp_path))
+
+
 def write(tmp_path: Path, text: str, name: str) -> Path:
     path = tmp_path / name
-    path.write_text(text.replace("SPEECH", str(tmp_path / "speech.wav")))
+    path.write_text(text)
     return path
 
 

@@ -34,14 +34,36 @@ def test_a_saved_node_is_listed_shown_run_and_removed(processes):
 
 def test_new_behaviors_start_from_a_stub_and_are_never_overwritten(tmp_path):
     target = tmp_path / "my_switch.yaml"
-    assert rosco("new", str(target), "--from", "situate").returncode == 0
+    made = rosco("new", str(target), "--from", "situate")
+    assert made.returncode == 0 and f"wrote {target}" in made.stdout
+    # Outside the executive's folders: it says how to run it.
+    assert f"note: to run it, {target} is outside the folders the executive runs behavior files from" in made.stderr
+    assert f"ROSCO_BEHAVIOR_PATH={tmp_path}" in made.stderr
     behavior = load_behavior(target)
     assert behavior.name == "my_switch" and behavior.machine.start == "tuck_arms"
+    assert [p.name for p in tmp_path.iterdir() if p.name != "rosco_home"] == ["my_switch.yaml"]   # no temp left
     before = target.read_text()
     again = rosco("new", str(target))
     assert again.returncode == 2 and "exists already" in again.stderr and target.read_text() == before
+    dangling = tmp_path / "dangling.yaml"
+    dangling.symlink_to(tmp_path / "nowhere" / "x.yaml")
+    linked = rosco("new", str(dangling))
+    assert linked.returncode == 2 and "exists already" in linked.stderr and not (tmp_path / "nowhere").exists()
     unknown = rosco("new", str(tmp_path / "x.yaml"), "--from", "nope")
     assert unknown.returncode == 2 and "no stub 'nope'" in unknown.stderr
+
+
+def test_a_saved_node_keeps_pointing_at_the_files_it_includes():
+    """light_switch's situate includes stubs/situate.yaml, relative to behaviors/: saved absolute."""
+    path = library.add_from_behavior("situate_here", REPO / "behaviors" / "light_switch.yaml", "situate")
+    entry = library.get("situate_here")
+    assert entry["params"]["file"] == str(REPO / "behaviors" / "stubs" / "situate.yaml")
+    assert path == library.library_dir() / "situate_here.yaml"
+    run_file = library.library_dir() / ".runs" / "situate_here.yaml"
+    library.write_atomically(run_file, library.as_behavior("situate_here"))
+    assert "situate_here/refine" in dict(load_behavior(run_file).walk())
+    nested = rosco("library", "add", "refine", "--from", "behaviors/light_switch.yaml", "--node", "situate/refine")
+    assert nested.returncode == 2 and "add it from that file, --node refine" in nested.stderr
 
 
 def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch):

@@ -83,7 +83,9 @@ def _stop_ms(folder: Path, stops: int) -> list[float]:
     """Wall ms from sending `stop` to hearing the top machine preempted, one run per stop."""
     behavior = nested_sleep(folder)
     samples = []
-    with processes.private_set([["-m", "executive"]], env={"ROSCO_CLOCK": "wall"}) as url, \
+    # The behavior lives in a temporary folder: the executive may read it only if told so.
+    env = {"ROSCO_CLOCK": "wall", "ROSCO_BEHAVIOR_PATH": str(folder.resolve())}
+    with processes.private_set([["-m", "executive"]], env=env) as url, \
             Bus("bench-stop", url) as bus:
         follower = StatusFollower(bus)
         for _ in range(stops):

@@ -3,13 +3,24 @@
 A behavior is a hierarchical state machine: a name, a start state, its outcomes, states
 (block + parameters + transitions from each outcome to a state or an outcome of the
 machine), nested machines (inline under a container block, or a saved behavior through the
-`state_machine` block). `preempted` needs no wiring: it always propagates up. Validation
-names the file, the line, the state and the field of every problem, in words a person can
-act on; cycles are allowed (retries).
+`state_machine` block). `preempted` needs no wiring: it always propagates up. Cycles are
+allowed (retries).
+
+A file is user input, checked completely before anything runs, every problem one line
+`FILE:LINE: state 'PATH': field 'FIELD': what is wrong; what to do`:
+
+1. reading: rosco.yamlfile refuses duplicate keys (said here with the state and field they
+   are in), text that is not UTF-8, binary, empty and non-mapping files, and documents hostile
+   to the parser (too large, too deep, alias bombs);
+2. structure: the models of executive.schema (made from the blocks' Param declarations:
+   types, units, ranges, the URDF's joint limits, finite numbers), through rosco.schema, one
+   state at a time by its block's model so that each problem names the state by its path in
+   the hierarchy;
+3. meaning: every outcome wired to a state or an outcome that exists, every state reachable,
+   frames known, nested files loadable.
 """
 from __future__ import annotations
 
-import difflib
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,18 +28,20 @@ from typing import Any
 
 import yaml
 
+from executive import confine
 from executive.blocks import BASE_OUTCOMES, Block, registry
-from executive.params import ParamError
+from executive.params import as_written, did_you_mean
+from executive.schema import DEFAULT_OUTCOMES, FORMAT, ONE_LEVEL, models, product_blocks, state_model
 from pr2_description import link_names
 from rosco.errors import UserError
-from rosco.yamlfile import LineDict, load, yaml_problem
+from rosco.schema import SchemaError, StrictModel, validate
+from rosco.yamlfile import load, yaml_problem
 
-FORMAT = 1
-TOP_KEYS = ("format", "name", "description", "start", "outcomes", "states")
-MACHINE_KEYS = ("start", "outcomes", "states")
-STATE_KEYS = ("block", "params", "transitions", "machine", "description")
+EXPECT = "a behavior: a mapping with format, name, start, outcomes and states"
 ALWAYS_KNOWN_FRAMES = {"map", "odom", "base_footprint", "task_frame"}
 RUNTIME_FRAME = re.compile(r"^(tag_\d+|task_[A-Za-z0-9_]+|face(_[A-Za-z0-9_]+)?)$")
+_DUPLICATE = re.compile(r":(\d+): key .* appears twice in the same mapping \(lines (\d+) and \d+\)")
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 @dataclass
@@ -86,6 +99,7 @@ class _Checker:
     known_frames: set[str]
     problems: list[str] = field(default_factory=list)
     loading: tuple[Path, ...] = ()
+    unwired: set[str] = field(default_factory=set)   # states whose outcomes or transitions are not known
 
     def problem(self, line: int, message: str, state: str | None = None, fld: str | None = None) -> None:
         where = f"{self.path}:{line}:" if line else f"{self.path}:"
@@ -93,149 +107,139 @@ class _Checker:
         what = f" field '{fld}':" if fld else ""
         self.problems.append(f"{where}{who}{what} {message}")
 
-    def machine(self, data: LineDict, where: str) -> Machine | None:
-        if not isinstance(data, dict):
-            self.problem(getattr(data, "line", 0), f"{where} must be a mapping with start, outcomes and states")
+    def structure(self, model: type[StrictModel], data: Any, where: str | None) -> Any:
+        """`data` validated by `model`, a machine's states left as written (checked one by one);
+        None when it has problems, which are added."""
+        place = (lambda loc: None if loc else f"state '{where}'") if where else None
+        try:
+            return validate(model, data, self.path, context={ONE_LEVEL: True}, place=place)
+        except SchemaError as err:
+            self.problems.extend(err.problems)
             return None
-        outcomes = self._outcomes(data)
-        states_data = data.get("states")
-        if not isinstance(states_data, dict) or not states_data:
-            self.problem(_line(data, "states"), "'states' must map state names to their block and settings",
-                         fld="states")
+
+    def machine(self, data: Any, prefix: str) -> Machine | None:
+        """The machine `data` holds (its own fields validated already), its states checked."""
+        states_data = data.get("states") if isinstance(data, dict) else None
+        if not isinstance(states_data, dict):
             return None
         states: dict[str, State] = {}
         for name, spec in states_data.items():
-            state = self.state(str(name), spec, _line(states_data, name))
-            if state is not None:
-                states[str(name)] = state
+            if isinstance(name, str):   # other keys: the model said so
+                state = self.state(_join(prefix, name), spec, _line(states_data, name))
+                if state is not None:
+                    states[name] = state
         start = data.get("start")
-        if start is None:
-            self.problem(data.line, "no 'start': name the state the machine begins in", fld="start")
-        elif not isinstance(start, str):
-            self.problem(_line(data, "start"), "'start' must be the name of a state", fld="start")
-        elif start not in states_data:
-            self.problem(_line(data, "start"), f"the start state '{start}' does not exist{_did_you_mean(start, states_data)}",
-                         fld="start")
-        machine = Machine(str(start), outcomes, states, self.path, data.line)
-        self._wiring(machine, states_data)
+        if isinstance(start, str) and start not in states_data:
+            self.problem(_line(data, "start"), f"the start state '{start}' does not exist"
+                         f"{did_you_mean(start, states_data)}", state=_where(prefix) if prefix else None,
+                         fld="machine.start" if prefix else "start")
+        machine = Machine(start if isinstance(start, str) else "", _outcomes(data), states, self.path, data.line)
+        self._wiring(machine, states_data, prefix)
         return machine
 
-    def _outcomes(self, data: LineDict) -> tuple[str, ...]:
-        raw = data.get("outcomes", ["succeeded", "aborted"])
-        if not isinstance(raw, list) or not all(isinstance(o, str) and o for o in raw):
-            self.problem(_line(data, "outcomes"), "'outcomes' must be a list of names, e.g. [succeeded, aborted]",
-                         fld="outcomes")
-            raw = ["succeeded", "aborted"]
-        return tuple(dict.fromkeys([*raw, "preempted"]))
-
-    def state(self, name: str, spec: Any, line: int) -> State | None:
+    def state(self, path: str, spec: Any, line: int) -> State | None:
+        where = _where(path)
         if not isinstance(spec, dict):
-            self.problem(line, "must be a mapping with 'block', 'params' and 'transitions'", state=name)
+            self.problem(line, "must be a mapping with 'block', 'params' and 'transitions'", state=where)
             return None
-        for key in spec:
-            if key not in STATE_KEYS:
-                self.problem(_line(spec, key), f"unknown field '{key}'{_did_you_mean(key, STATE_KEYS)}",
-                             state=name, fld=str(key))
-        blocks = registry()
-        block_name = spec.get("block")
-        if not isinstance(block_name, str) or block_name not in blocks:
-            hint = _did_you_mean(str(block_name), blocks) or "; see `rosco blocks` for the list"
-            self.problem(_line(spec, "block"), f"unknown block '{block_name}'{hint}", state=name, fld="block")
+        block = registry().get(spec.get("block")) if isinstance(spec.get("block"), str) else None
+        if block is None:
+            self.unknown_block(where, spec, line)
             return None
-        block = blocks[block_name]
-        params = self.params(name, block, spec.get("params") or {}, _line(spec, "params") or line)
+        checked = self.structure(state_model(block), spec, where)
+        self.frames(where, block, spec.get("params"), line)
+        name = path.rsplit("/", 1)[-1]
         child, outcomes = None, block.all_outcomes()
-        if block.name == "state_machine" and params.get("file"):
-            child = self.include(name, params["file"], _line(spec, "params") or line)
+        if block.name == "state_machine":
+            child = self.include(path, checked.params.file, _line(spec.get("params"), "file") or line) \
+                if checked is not None else None
             if child is not None:
                 outcomes = child.outcomes
-        elif block.container:
-            if "machine" not in spec:
-                self.problem(line, f"a {block.name} holds a child machine: add 'machine:' with start, "
-                                   "outcomes and states", state=name, fld="machine")
-            else:
-                child = self.machine(spec["machine"], f"state '{name}': the machine")
-                if child is not None:
-                    outcomes = tuple(dict.fromkeys([*child.outcomes, *block.all_outcomes()]))
-        elif "machine" in spec:
-            self.problem(_line(spec, "machine"), f"a {block.name} holds no child machine; only containers do",
-                         state=name, fld="machine")
-        transitions = spec.get("transitions") or {}
-        if not isinstance(transitions, dict):
-            self.problem(_line(spec, "transitions"), "must map each outcome to a state or an outcome",
-                         state=name, fld="transitions")
-            transitions = {}
-        return State(name, block, params, {str(k): str(v) for k, v in transitions.items()}, line, child, outcomes)
+        elif block.container and isinstance(spec.get("machine"), dict):
+            child = self.machine(spec["machine"], path)
+            if child is not None:
+                outcomes = tuple(dict.fromkeys([*child.outcomes, *block.all_outcomes()]))
+        if child is None and (block.name == "state_machine" or block.container) or \
+                not isinstance(spec.get("transitions", {}), dict):
+            self.unwired.add(path)
+        if checked is None:
+            return State(name, block, {}, _transitions_as_written(spec), line, child, outcomes)
+        params = {p.name: p.to_si(getattr(checked.params, p.name)) for p in block.params}
+        return State(name, block, params, dict(checked.transitions), line, child, outcomes)
 
-    def params(self, state: str, block: type[Block], raw: Any, line: int) -> dict[str, Any]:
-        if not isinstance(raw, dict):
-            self.problem(line, "must be a mapping of parameter names to values", state=state, fld="params")
-            return {}
-        declared = {p.name: p for p in block.params}
-        out: dict[str, Any] = {}
-        for key, value in raw.items():
-            if key not in declared:
-                self.problem(_line(raw, key), f"{block.name} has no parameter '{key}'"
-                             f"{_did_you_mean(str(key), declared) or '; its parameters: ' + ', '.join(declared)}",
-                             state=state, fld=f"params.{key}")
-        for pname, param in declared.items():
-            try:
-                if pname in raw:
-                    out[pname] = param.convert(raw[pname])
-                elif param.required:
-                    self.problem(line, f"{block.name} needs '{pname}' ({param.doc})", state=state,
-                                 fld=f"params.{pname}")
-                else:
-                    out[pname] = param.default_si()
-            except ParamError as err:
-                self.problem(_line(raw, pname) or line, str(err), state=state, fld=f"params.{pname}")
-                continue
-            if param.kind == "frame" and pname in out and not self.frame_known(out[pname]):
-                self.problem(_line(raw, pname) or line, f"unknown frame '{out[pname]}'"
-                             f"{_did_you_mean(out[pname], self.known_frames)}; frames are robot links, map, odom, "
-                             "task_frame, tag_<id>, or a frame made by an earlier node", state=state,
-                             fld=f"params.{pname}")
-        return out
+    def unknown_block(self, where: str, spec: dict, line: int) -> None:
+        given = spec.get("block")
+        if "block" not in spec:
+            self.problem(line, "no 'block': name the block this state runs; see `rosco blocks` for the list",
+                         state=where, fld="block")
+        elif isinstance(given, str):
+            hint = did_you_mean(given, product_blocks()) or "; see `rosco blocks` for the list"
+            self.problem(_line(spec, "block"), f"unknown block '{given}'{hint}", state=where, fld="block")
+        else:
+            self.problem(_line(spec, "block"), f"must name a block, got {as_written(given)}; see `rosco blocks` for "
+                         "the list", state=where, fld="block")
+
+    def frames(self, where: str, block: type[Block], params: Any, line: int) -> None:
+        """Every frame parameter (given or default) names a frame that exists or will."""
+        given = params if isinstance(params, dict) else {}
+        for param in block.params:
+            value = given.get(param.name, None if param.required else param.default)
+            if param.kind == "frame" and isinstance(value, str) and value.strip() and not self.frame_known(value):
+                self.problem(_line(given, param.name) or line, f"unknown frame '{value}'"
+                             f"{did_you_mean(value, self.known_frames)}; frames are robot links, map, odom, "
+                             "task_frame, tag_<id>, or a frame made by an earlier node", state=where,
+                             fld=f"params.{param.name}")
 
     def frame_known(self, frame: str) -> bool:
         return frame in self.known_frames or bool(RUNTIME_FRAME.match(frame))
 
     def include(self, state: str, file: str, line: int) -> Machine | None:
-        path = (self.path.parent / file).resolve()
+        """The machine of a nested behavior file; one inside the allowed folders only (executive.confine)."""
+        where = confine.state_path(state)
+        try:
+            path = confine.reference(self.path.parent / file, self.loading[0] if self.loading else self.path, file)
+        except confine.OutsideRoots as err:
+            self.problem(line, err.reason, state=where, fld="params.file")
+            return None
         if path in self.loading:
             self.problem(line, f"'{file}' includes itself (through {' -> '.join(p.name for p in self.loading)})",
-                         state=state, fld="params.file")
+                         state=where, fld="params.file")
             return None
         if not path.is_file():
-            self.problem(line, f"no behavior file '{file}' (looked for {path})", state=state, fld="params.file")
+            self.problem(line, f"no behavior file '{file}' (looked for {path})", state=where, fld="params.file")
             return None
         try:
-            included = load_behavior(path, self.loading + (self.path.resolve(),))
+            with confine.nested_in(where):
+                included = load_behavior(path, self.loading + (self.path.resolve(),))
         except BehaviorError as err:
             self.problems.extend(err.problems)
             return None
         return included.machine
 
-    def _wiring(self, machine: Machine, states_data: LineDict) -> None:
+    def _wiring(self, machine: Machine, states_data: dict, prefix: str) -> None:
         """Every outcome connected to something that exists; every state reachable."""
         for name, state in machine.states.items():
-            spec = states_data[name]
+            path, spec = _join(prefix, name), states_data[name]
+            where = _where(path)
+            transitions = spec.get("transitions")
+            known = path not in self.unwired
             for outcome, target in state.transitions.items():
-                tline = _line(spec.get("transitions"), outcome) if isinstance(spec.get("transitions"), dict) else 0
-                if outcome not in state.outcomes:
+                tline = _line(transitions, outcome) or state.line
+                if known and outcome not in state.outcomes:
                     self.problem(tline, f"{state.block.name} has no outcome '{outcome}'"
-                                 f"{_did_you_mean(outcome, state.outcomes)}; its outcomes: {', '.join(state.outcomes)}",
-                                 state=name, fld=f"transitions.{outcome}")
+                                 f"{did_you_mean(outcome, state.outcomes)}; its outcomes: {', '.join(state.outcomes)}",
+                                 state=where, fld=f"transitions.{outcome}")
                 elif target not in states_data and target not in machine.outcomes:
                     self.problem(tline, f"outcome '{outcome}' goes to '{target}', which is neither a state nor an "
-                                 f"outcome of this machine{_did_you_mean(target, [*machine.states, *machine.outcomes])}",
-                                 state=name, fld=f"transitions.{outcome}")
-            for outcome in state.outcomes:
+                                 f"outcome of this machine{did_you_mean(target, [*machine.states, *machine.outcomes])}",
+                                 state=where, fld=f"transitions.{outcome}")
+            for outcome in state.outcomes if known else ():
                 if outcome != "preempted" and outcome not in state.transitions:
                     self.problem(state.line, f"outcome '{outcome}' is not connected: say where it goes "
-                                 f"(a state, or one of {', '.join(machine.outcomes)})", state=name,
+                                 f"(a state, or one of {', '.join(machine.outcomes)})", state=where,
                                  fld=f"transitions.{outcome}")
-        if machine.start in machine.states:
+        if machine.start in machine.states and not any(_join(prefix, n) in self.unwired for n in machine.states) \
+                and len(machine.states) == len(states_data):   # else what a state leads to is not known
             reached, todo = set(), [machine.start]
             while todo:
                 current = todo.pop()
@@ -246,16 +250,33 @@ class _Checker:
             for name, state in machine.states.items():
                 if name not in reached:
                     self.problem(state.line, f"unreachable: no transition leads here from the start "
-                                 f"state '{machine.start}'", state=name)
+                                 f"state '{machine.start}'", state=_where(_join(prefix, name)))
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}/{name}" if prefix else name
+
+
+def _where(path: str) -> str:
+    """A state's path in the hierarchy, from the top-level file (through the files including this one)."""
+    return confine.state_path(path)
 
 
 def _line(mapping: Any, key: Any) -> int:
     return getattr(mapping, "key_lines", {}).get(key, 0)
 
 
-def _did_you_mean(word: str, options: Any) -> str:
-    close = difflib.get_close_matches(str(word), [str(o) for o in options], n=1)
-    return f"; did you mean '{close[0]}'?" if close else ""
+def _outcomes(data: Any) -> tuple[str, ...]:
+    """A machine's outcomes as written (the model reported any that are not names), and preempted."""
+    raw = data.get("outcomes", DEFAULT_OUTCOMES)
+    names = raw if isinstance(raw, list) and all(isinstance(o, str) and o for o in raw) else DEFAULT_OUTCOMES
+    return tuple(dict.fromkeys([*names, "preempted"]))
+
+
+def _transitions_as_written(spec: dict) -> dict[str, str]:
+    """The wiring of a state with problems, for the checks of the machine around it."""
+    raw = spec.get("transitions")
+    return {k: v for k, v in raw.items() if isinstance(k, str) and isinstance(v, str)} if isinstance(raw, dict) else {}
 
 
 def robot_frames() -> frozenset[str]:
@@ -267,30 +288,18 @@ def load_behavior(path: str | Path, loading: tuple[Path, ...] = ()) -> Behavior:
     """Loads and validates; BehaviorError lists every problem found."""
     path = Path(path)
     try:
-        data = load(path)
-    except OSError as err:
-        raise BehaviorError([f"{path}: cannot read the behavior file: {err.strerror}"]) from None
-    except yaml.YAMLError as err:
-        raise BehaviorError([yaml_problem(path, err)]) from None
-    if not isinstance(data, dict):
-        raise BehaviorError([f"{path}: a behavior file is a mapping with format, name, start, outcomes and states"])
+        data = load(path, expect=EXPECT)
+    except yaml.YAMLError as err:   # rosco.yamlfile's YamlFileError: one line, file and line named
+        raise BehaviorError([_duplicate_in_words(path, str(err)) or yaml_problem(path, err)]) from None
     blocks = registry()
     made = {str(n) for n, s in _all_states(data) if isinstance(s, dict) and isinstance(s.get("block"), str)
             and getattr(blocks.get(s["block"]), "makes_frame", False)}
     checker = _Checker(path, ALWAYS_KNOWN_FRAMES | robot_frames() | made, loading=loading)
-    if data.get("format") != FORMAT:
-        checker.problem(_line(data, "format") or data.line, f"'format' must be {FORMAT} (this executive reads format "
-                        f"{FORMAT}), got {data.get('format')!r}", fld="format")
-    for key in data:
-        if key not in TOP_KEYS:
-            checker.problem(_line(data, key), f"unknown field '{key}'{_did_you_mean(str(key), TOP_KEYS)}", fld=str(key))
-    name = data.get("name")
-    if not isinstance(name, str) or not name:
-        checker.problem(data.line, "'name' must name the behavior", fld="name")
-    machine = checker.machine(data, "the behavior")
+    checker.structure(models(), data, None)
+    machine = checker.machine(data, "")
     if checker.problems or machine is None:
         raise BehaviorError(checker.problems or [f"{path}: the behavior has no states"])
-    return Behavior(str(name), str(data.get("description", "")), machine, path)
+    return Behavior(data["name"], data.get("description", ""), machine, path)
 
 
 def _all_states(data: Any) -> list[tuple[Any, Any]]:
@@ -304,4 +313,55 @@ def _all_states(data: Any) -> list[tuple[Any, Any]]:
     return out
 
 
-__all__ = ["BASE_OUTCOMES", "Behavior", "BehaviorError", "Machine", "State", "load_behavior"]
+def _duplicate_in_words(path: Path, refusal: str) -> str | None:
+    """rosco.yamlfile's refusal of a key given twice, with the state and the field it is in.
+
+    The file passed the reader's size, depth and alias checks before its keys were built, so
+    composing it again (nodes only, nothing constructed) is safe."""
+    found = _DUPLICATE.search(refusal)
+    if found is None:
+        return None
+    line, first = int(found[1]), int(found[2])
+    try:
+        root = yaml.compose(path.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except (OSError, UnicodeError, yaml.YAMLError):   # changed meanwhile: the reader's words will do
+        return None
+    loc = _key_at(root, line)
+    if loc is None:
+        return None
+    state, fld = _split_state(loc)
+    where = f"{path}:{line}:" + (f" state '{_where('/'.join(state))}':" if state else "")
+    if not fld:
+        return f"{where} two states of one machine have this name (lines {first} and {line}); rename one"
+    return f"{where} field '{'.'.join(map(str, fld))}': given twice (lines {first} and {line}); keep only one"
+
+
+def _split_state(loc: tuple[Any, ...]) -> tuple[list[str], list[Any]]:
+    """('states', 'a', 'machine', 'states', 'b', 'params', 'x') -> (['a', 'b'], ['params', 'x'])."""
+    state, rest, head = [], list(loc), ["states"]
+    while rest[:len(head)] == head and len(rest) > len(head):
+        state.append(str(rest[len(head)]))
+        rest, head = rest[len(head) + 1:], ["machine", "states"]
+    return state, rest
+
+
+def _key_at(root: yaml.Node | None, line: int) -> tuple[Any, ...] | None:
+    """The path of keys to the key on `line` that repeats an earlier key of its mapping."""
+    todo: list[tuple[Any, tuple[Any, ...]]] = [(root, ())]
+    while todo:
+        node, loc = todo.pop()
+        if isinstance(node, yaml.MappingNode):
+            seen: set[str] = set()
+            for key, value in node.value:
+                if not isinstance(key, yaml.ScalarNode) or key.tag == _MERGE_TAG:
+                    continue
+                if key.value in seen and key.start_mark.line + 1 == line:
+                    return (*loc, key.value)
+                seen.add(key.value)
+                todo.append((value, (*loc, key.value)))
+        elif isinstance(node, yaml.SequenceNode):
+            todo.extend((item, (*loc, index)) for index, item in enumerate(node.value))
+    return None
+
+
+__all__ = ["BASE_OUTCOMES", "FORMAT", "Behavior", "BehaviorError", "Machine", "State", "load_behavior"]

@@ -12,8 +12,7 @@ from pathlib import Path
 
 from executive import confine
 from executive.behavior import BehaviorError, load_behavior
-from executive.blocks import registry
-from executive.schema import behavior_schema
+from executive.schema import behavior_schema, params_model, product_blocks
 from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
 from lcmtypes import executive_command_t, executive_status_t, trigger_t
 from rosco.bus import Bus
@@ -233,20 +232,21 @@ def validate_files(args: argparse.Namespace) -> int:
 
 
 def list_blocks(args: argparse.Namespace) -> int:
-    blocks = registry()
+    """The blocks, their parameters and outcomes; their models' JSON Schema, the same the validator uses."""
+    blocks = product_blocks()
     if args.schema:
         print(json.dumps(behavior_schema(), indent=2))
         return 0
     if args.json:
         print(json.dumps({name: {"doc": b.doc, "outcomes": list(b.all_outcomes()), "container": b.container,
-                                 "params": {p.name: p.schema() for p in b.params}}
-                          for name, b in sorted(blocks.items())}, indent=2))
+                                 "params": params_model(b).model_json_schema()}
+                          for name, b in blocks.items()}, indent=2))
         return 0
-    for name, block in sorted(blocks.items()):
-        if name.startswith("test_"):
-            continue
+    for name, block in blocks.items():
         print(f"{name}: {block.doc}")
         print(f"    outcomes: {', '.join(block.all_outcomes())}{'  (holds a child machine)' if block.container else ''}")
         for param in block.params:
             print(f"    {param.name}: {param.describe()} - {param.doc}")
+            for item in param.item if isinstance(param.item, tuple) else ():
+                print(f"      each {param.each or 'item'}: {item.name}: {item.describe()} - {item.doc}")
     return 0

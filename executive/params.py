@@ -1,14 +1,26 @@
 """Block parameters: declared once (type, unit, range, default), checked and converted once.
 
 People write parameters in the units the thesis' interface used (degrees, cm); blocks get
-SI values (radians, metres). A declaration is all the executive, the validator, the JSON
-Schema and `rosco blocks` know about a parameter.
+SI values (radians, metres). A declaration is all the executive knows about a parameter, as
+BehaviorTree.CPP's static ports are: it yields the pydantic field that validates what people
+write (executive.schema builds each block's model from them, and the JSON Schema from the
+models), the words of its problems (with the unit, the range and what to write), and the
+conversion to SI. Joint angles and the torso height take their ranges from pr2.urdf (`joint`
+for one joint, kind "joints" for one angle per joint), in the unit people write.
 """
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, Field, ValidationError, WrapValidator, create_model
+from pydantic.fields import FieldInfo
+
+from pr2_description import joint_limits
+from rosco.schema import FiniteFloat, StrictModel
 
 # unit written -> (SI unit, factor to SI)
 UNITS: dict[str, tuple[str, float]] = {
@@ -16,17 +28,14 @@ UNITS: dict[str, tuple[str, float]] = {
     "N": ("N", 1.0), "Nm": ("N m", 1.0), "m/s": ("m/s", 1.0), "deg/s": ("rad/s", math.pi / 180.0), "m/s2": ("m/s2", 1.0),
     "": ("", 1.0),
 }
-KINDS = ("float", "int", "bool", "str", "frame", "choice", "list")
+KINDS = ("float", "int", "bool", "str", "frame", "choice", "list", "joints")
 REQUIRED = object()  # the default of a parameter that has none
-
-
-class ParamError(ValueError):
-    """A parameter value that does not fit its declaration; the message says what would."""
+URDF_DIGITS = 2      # pr2.urdf writes radians to 6 digits (80 deg is 79.9998 there): limits to 0.01 deg / cm
 
 
 @dataclass(frozen=True)
 class Param:
-    """One declared parameter of a block."""
+    """One declared parameter of a block (or a field of a list's items)."""
 
     name: str
     kind: str
@@ -36,120 +45,194 @@ class Param:
     minimum: float | None = None
     maximum: float | None = None
     choices: tuple[str, ...] = ()
-    item: "tuple[Param, ...] | Param | None" = None   # list items: a Param (scalars) or fields
+    item: tuple[Param, ...] | Param | None = None   # list items: a Param (scalars) or fields
+    each: str = ""                  # a list of mappings: what one item is called ("key frame")
+    joint: str = ""                 # a number whose range is this joint's limits in pr2.urdf
+    joints: tuple[str, ...] = ()    # kind "joints": one angle per joint, each within its limits
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS or self.unit not in UNITS:
+            raise ValueError(f"parameter {self.name!r}: unknown kind {self.kind!r} or unit {self.unit!r}")
+        if self.joint:
+            if self.minimum is not None or self.maximum is not None:
+                raise ValueError(f"parameter {self.name!r}: the range of a joint is its URDF limits")
+            object.__setattr__(self, "minimum", _in_unit(joint_limits()[self.joint].lower, self.unit))
+            object.__setattr__(self, "maximum", _in_unit(joint_limits()[self.joint].upper, self.unit))
 
     @property
     def required(self) -> bool:
         return self.default is REQUIRED
 
-    def convert(self, value: Any) -> Any:
-        """The value in SI units, or ParamError saying what is expected."""
-        if self.kind == "list":
-            if not isinstance(value, list):
-                raise ParamError(f"must be a list, got {_describe(value)}")
-            return [self._convert_item(v, i) for i, v in enumerate(value)]
-        return _scalar(self, value)
+    @property
+    def description(self) -> str:
+        return f"{self.doc} ({self.unit})" if self.unit else self.doc
 
-    def _convert_item(self, value: Any, index: int) -> Any:
-        if isinstance(self.item, Param):
-            try:
-                return self.item.convert(value)
-            except ParamError as err:
-                raise ParamError(f"item {index + 1}: {err}") from None
-        if not isinstance(value, dict):
-            raise ParamError(f"item {index + 1} must be a mapping with "
-                             f"{', '.join(f.name for f in self.item)}, got {_describe(value)}")
-        fields = {f.name: f for f in self.item}
-        unknown = sorted(set(value) - set(fields))
-        if unknown:
-            raise ParamError(f"item {index + 1}: unknown field '{unknown[0]}'; "
-                             f"the fields are {', '.join(fields)}")
-        out = {}
-        for name, spec in fields.items():
-            if name not in value:
-                if spec.required:
-                    raise ParamError(f"item {index + 1}: missing field '{name}' ({spec.doc})")
-                out[name] = spec.default_si()
-                continue
-            try:
-                out[name] = spec.convert(value[name])
-            except ParamError as err:
-                raise ParamError(f"item {index + 1}, field '{name}': {err}") from None
-        return out
+    def field(self, owner: str) -> tuple[Any, FieldInfo]:
+        """The pydantic field of what a person writes; `owner` names the models of list items."""
+        return self.annotation(owner), Field(... if self.required else self.default, title=self.name,
+                                             description=self.description)
 
-    def default_si(self) -> Any:
-        if self.required:
-            raise ParamError(f"'{self.name}' has no default")
-        return None if self.default is None else self.convert(self.default)
-
-    def schema(self) -> dict[str, Any]:
-        """JSON Schema of what a person writes (in the declared unit)."""
-        if self.kind == "list":
-            items = self.item.schema() if isinstance(self.item, Param) else {
-                "type": "object", "additionalProperties": False,
-                "properties": {f.name: f.schema() for f in self.item},
-                "required": [f.name for f in self.item if f.required]}
-            out: dict[str, Any] = {"type": "array", "items": items}
-        elif self.kind in ("float", "int"):
-            out = {"type": "number" if self.kind == "float" else "integer"}
-            if self.minimum is not None:
-                out["minimum"] = self.minimum
-            if self.maximum is not None:
-                out["maximum"] = self.maximum
+    def annotation(self, owner: str) -> Any:
+        """The value's type with the constraints the JSON Schema shows, and this Param's words."""
+        if self.kind in ("float", "int"):
+            base: Any = Annotated[FiniteFloat if self.kind == "float" else int,
+                                  Field(ge=self.minimum, le=self.maximum)]
         elif self.kind == "bool":
-            out = {"type": "boolean"}
+            base = bool
+        elif self.kind == "str":
+            base = str
+        elif self.kind == "frame":
+            base = Annotated[str, Field(pattern=r"\S")]
         elif self.kind == "choice":
-            out = {"enum": list(self.choices)}
+            base = Literal[self.choices]
+        elif self.kind == "joints":
+            angles = tuple(Annotated[p.annotation(owner), Field(description=p.description)]
+                           for p in (Param(j, "float", j, unit=self.unit, joint=j) for j in self.joints))
+            base = Annotated[tuple[angles], Field(strict=False)]   # a YAML list; the angles stay strict
+        elif isinstance(self.item, Param):
+            base = list[self.item.annotation(owner)]
         else:
-            out = {"type": "string"}
-        out["description"] = f"{self.doc}{f' ({self.unit})' if self.unit else ''}"
-        if not self.required:
-            out["default"] = self.default
-        return out
+            base = list[self.item_model(owner)]
+        return Annotated[base, WrapValidator(self._in_words)]
+
+    def item_model(self, owner: str) -> type[BaseModel]:
+        """The model of one item of a list of mappings (a key frame, a waypoint)."""
+        name = f"{owner}{camel_case(self.name)}Item"
+        return create_model(name, __base__=StrictModel, __doc__=f"One of {self.doc}.",
+                            **{f.name: f.field(name) for f in self.item})
+
+    def to_si(self, value: Any) -> Any:
+        """A validated value (as written, or the default) in SI units."""
+        if value is None:
+            return None
+        if self.kind in ("float", "joints"):
+            factor = UNITS[self.unit][1]
+            return [v * factor for v in value] if self.kind == "joints" else float(value) * factor
+        if self.kind != "list":
+            return value
+        if isinstance(self.item, Param):
+            return [self.item.to_si(v) for v in value]
+        return [{f.name: f.to_si(getattr(v, f.name)) for f in self.item} for v in value]
 
     def describe(self) -> str:
         bits = [self.kind + (f" [{self.unit}]" if self.unit else "")]
         if self.minimum is not None or self.maximum is not None:
             bits.append(f"{_num(self.minimum)}..{_num(self.maximum)}")
+        if self.joint or self.joints:
+            bits.append(f"pr2.urdf limits of {self.joint or self.joints[0] + ' .. ' + self.joints[-1]}")
         if self.choices:
             bits.append("|".join(self.choices))
         bits.append("required" if self.required else f"default {self.default!r}")
         return ", ".join(bits)
 
+    # --- the words of a problem --------------------------------------------------------------
 
-def _num(value: float | None) -> str:
-    return "" if value is None else f"{value:g}"
+    def _in_words(self, value: Any, handler: Any) -> Any:
+        """pydantic's check, its problems said in this parameter's terms (unit, range, names)."""
+        try:
+            return handler(value)
+        except ValidationError as err:
+            errors = err.errors(include_url=False)
+            if self.kind == "joints" and any(e["type"] == "missing" for e in errors):   # too few angles
+                raise ValueError(self.problem(value)) from None
+            if all(not e["loc"] for e in errors):
+                raise ValueError(self.problem(value)) from None
+            if self.kind != "list" or isinstance(self.item, Param):
+                raise
+            raise reworded(err, self._item_problem) from None
+
+    def problem(self, value: Any) -> str:
+        """What is wrong with `value` itself, and what to write instead."""
+        unit, in_unit = (f" {self.unit}", f" in {self.unit}") if self.unit else ("", "")
+        if self.kind in ("float", "int"):
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not number or (self.kind == "int" and isinstance(value, float)):
+                return f"must be {'a number' if self.kind == 'float' else 'a whole number'}{in_unit}, got " \
+                       f"{as_written(value)}"
+            unbounded = self.minimum is None and self.maximum is None
+            if isinstance(value, float) and not math.isfinite(value) or unbounded:
+                return f"must be a finite number{in_unit}, got {as_written(value)}"
+            urdf = f" ({self.joint}'s limits in pr2.urdf)" if self.joint else ""
+            return (f"must be between {_num(self.minimum) or '-inf'} and {_num(self.maximum) or 'inf'}"
+                    f"{unit}{urdf}, got {_num(value)}")
+        if self.kind == "bool":
+            return f"must be true or false, got {as_written(value)}"
+        if self.kind == "choice":
+            close = difflib.get_close_matches(str(value), self.choices, n=1) if isinstance(value, str) else []
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            return f"must be one of {', '.join(self.choices)}, got {as_written(value)}{hint}"
+        if self.kind == "str":
+            return f"must be text, got {as_written(value)}"
+        if self.kind == "frame":
+            return f"must be a frame name, got {as_written(value)}"
+        if self.kind == "joints":
+            count = f"{len(value)} angles" if isinstance(value, list) else as_written(value)
+            return (f"must be a list of {len(self.joints)} angles in {self.unit}, one per joint from "
+                    f"{self.joints[0]} to {self.joints[-1]}, got {count}")
+        fields = f" of mappings with {', '.join(f.name for f in self.item)}" if isinstance(self.item, tuple) else ""
+        return f"must be a list{fields}, got {as_written(value)}"
+
+    def _item_problem(self, error: dict[str, Any]) -> str | None:
+        """A problem of one item of a list of mappings, said with the item's number."""
+        index, *rest = error["loc"]
+        label = f"{self.each or 'item'} {index + 1}"
+        fields = [f.name for f in self.item]
+        if not rest and error["type"] in ("model_type", "model_attributes_type", "dict_type"):
+            return f"{label} must be a mapping with {', '.join(fields)}, got {as_written(error['input'])}"
+        if len(rest) == 1 and error["type"] == "extra_forbidden":
+            hint = did_you_mean(rest[0], fields) or f"; the fields are {', '.join(fields)}"
+            return f"{label}: unknown field '{rest[0]}'{hint}"
+        if len(rest) == 1 and error["type"] == "missing":
+            field = next(f for f in self.item if f.name == rest[0])
+            return f"{label}: missing field '{field.name}' ({field.description})"
+        if error["type"] == "value_error":
+            return f"{label}: {error['ctx']['error']}"
+        return None
 
 
-def _describe(value: Any) -> str:
+def reworded(err: ValidationError, say: Callable[[dict[str, Any]], str | None]) -> ValidationError:
+    """`err` with the problems `say(error)` words (a message, or None to keep pydantic's)."""
+    errors: list[Any] = []
+    for error in err.errors(include_url=False):
+        message = say(error)
+        errors.append(error if message is None else {
+            "type": "value_error", "loc": error["loc"], "input": error["input"],
+            "ctx": {"error": ValueError(message)}})
+    return ValidationError.from_exception_data(err.title, errors)
+
+
+def did_you_mean(word: Any, options: Any) -> str:
+    close = difflib.get_close_matches(str(word), [str(o) for o in options], n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def as_written(value: Any) -> str:
+    """A value as a person wrote it in YAML, short."""
     if isinstance(value, bool):
-        return f"{str(value).lower()}"
+        return str(value).lower()
+    if value is None:
+        return "null"
+    if isinstance(value, float) and not math.isfinite(value):
+        return ".nan" if math.isnan(value) else (".inf" if value > 0 else "-.inf")
     if isinstance(value, (dict, list)):
         return "a mapping" if isinstance(value, dict) else "a list"
-    return repr(value)
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _scalar(param: Param, value: Any) -> Any:
-    kind = param.kind
-    if kind in ("float", "int"):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ParamError(f"must be a number{f' in {param.unit}' if param.unit else ''}, got {_describe(value)}")
-        if kind == "int" and int(value) != value:
-            raise ParamError(f"must be a whole number, got {value!r}")
-        if param.minimum is not None and value < param.minimum or param.maximum is not None and value > param.maximum:
-            raise ParamError(f"must be between {_num(param.minimum) or '-inf'} and {_num(param.maximum) or 'inf'}"
-                             f"{f' {param.unit}' if param.unit else ''}, got {value:g}")
-        return int(value) if kind == "int" else float(value) * UNITS[param.unit][1]
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise ParamError(f"must be true or false, got {_describe(value)}")
-        return value
-    if kind == "choice":
-        if value not in param.choices:
-            raise ParamError(f"must be one of {', '.join(param.choices)}, got {_describe(value)}")
-        return value
-    if kind in ("str", "frame"):
-        if not isinstance(value, str) or (kind == "frame" and not value.strip()):
-            raise ParamError(f"must be {'a frame name' if kind == 'frame' else 'text'}, got {_describe(value)}")
-        return value
-    raise ParamError(f"unknown parameter kind {kind!r}")
+def _in_unit(si: float, unit: str) -> float | None:
+    return None if math.isinf(si) else round(si / UNITS[unit][1], URDF_DIGITS)
+
+
+def _num(value: float | None) -> str:
+    if value is None:
+        return ""
+    try:
+        return f"{value:g}"
+    except OverflowError:   # an int too large for a float
+        return as_written(value)
+
+
+def camel_case(name: str) -> str:
+    """A model's name from a block's or parameter's: key_frames -> KeyFrames."""
+    return "".join(part.capitalize() for part in name.split("_"))

@@ -1,46 +1,145 @@
-"""The JSON Schema of behavior files (`rosco blocks --schema`), built from the block registry."""
+"""The models of behavior files, built from the blocks' declarations, and their JSON Schema.
+
+A behavior file is a BehaviorFile: a Machine (start, outcomes, states) with a format, a name
+and a description. A state is a discriminated union on `block`: each block's state model
+holds its `params` model, made of its Params' fields (executive.params), and a container's
+state holds a child Machine, so the models are recursive. `rosco blocks --schema` prints
+`behavior_schema()`, the JSON Schema of these models, so the schema and the validator are one.
+
+executive.behavior validates a file through these models one state at a time (`ONE_LEVEL` in
+the validation context leaves a machine's states as written): rosco.schema finds a problem's
+line and field by walking the models' static types, which cannot follow a union to the arm
+its tag chose, so each state is validated by its own block's model.
+"""
 from __future__ import annotations
 
-from typing import Any
+from functools import cache
+from typing import Annotated, Any, ClassVar, Literal, Union
 
-from executive.behavior import FORMAT
-from executive.blocks import registry
+from pydantic import ConfigDict, Field, ValidationError, ValidationInfo, WrapValidator, create_model, model_validator
+
+from executive.blocks import Block, registry
+from executive.params import as_written, camel_case, did_you_mean, reworded
+from rosco.schema import StrictModel, json_schema
+
+FORMAT = 1
+ONE_LEVEL = "one_level"
+DEFAULT_OUTCOMES = ("succeeded", "aborted")
+SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+
+def _state_as_written(value: Any, handler: Any, info: ValidationInfo) -> Any:
+    """A state of a machine: its block's model, or (ONE_LEVEL) left for the caller to validate."""
+    return value if (info.context or {}).get(ONE_LEVEL) else handler(value)
+
+
+def _format_in_words(value: Any, handler: Any) -> Any:
+    try:
+        return handler(value)
+    except ValidationError:
+        raise ValueError(f"must be {FORMAT} (this executive reads format {FORMAT}), got {value!r}") from None
+
+
+class Machine(StrictModel):
+    """A state machine: where it starts, how it can end, and its states by name."""
+
+    start: str = Field(description="the name of the state the machine begins in")
+    outcomes: list[Annotated[str, Field(min_length=1)]] = Field(
+        default_factory=lambda: list(DEFAULT_OUTCOMES),
+        description="the names the machine can end with, e.g. [succeeded, aborted] (preempted is always one)")
+    states: Annotated[dict[str, State], Field(min_length=1)] = Field(  # noqa: F821 - the union, made by models()
+        description="the states by name, each a block with its params and transitions")
+
+
+class BehaviorFile(Machine):
+    """A behavior file: a named state machine."""
+
+    model_config = ConfigDict(title="ROSCo-LCM behavior", json_schema_extra={"$schema": SCHEMA_DIALECT})
+
+    format: Annotated[Literal[FORMAT], WrapValidator(_format_in_words)] = Field(  # type: ignore[valid-type]
+        description=f"the version of the file format: {FORMAT}, the one this executive reads")
+    name: str = Field(min_length=1, description="the behavior's name")
+    description: str = Field("", description="what the behavior does")
+
+
+class BlockParams(StrictModel):
+    """The base of a block's params model: problems said in the block's terms."""
+
+    block: ClassVar[type[Block]]
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _in_words(cls, data: Any, handler: Any) -> Any:
+        try:
+            return handler(data)
+        except ValidationError as err:
+            raise reworded(err, cls._problem) from None
+
+    @classmethod
+    def _problem(cls, error: dict[str, Any]) -> str | None:
+        block, loc = cls.block, error["loc"]
+        declared = [p.name for p in block.params]
+        if not loc and error["type"] in ("model_type", "model_attributes_type", "dict_type"):
+            return f"must be a mapping of parameter names to values, got {as_written(error['input'])}"
+        if len(loc) == 1 and error["type"] == "extra_forbidden":
+            hint = did_you_mean(loc[0], declared) or (
+                f"; its parameters: {', '.join(declared)}" if declared else f"; {block.name} has no parameters")
+            return f"{block.name} has no parameter '{loc[0]}'{hint}"
+        if len(loc) == 1 and error["type"] == "missing":
+            return f"{block.name} needs '{loc[0]}' ({block.param(str(loc[0])).description})"
+        return None
+
+
+@cache
+def params_model(block: type[Block]) -> type[BlockParams]:
+    """The model of a block's `params`: one field per declared Param."""
+    name = f"{camel_case(block.name)}Params"
+    model = create_model(name, __base__=BlockParams, __doc__=f"The parameters of {block.name}.",
+                         **{p.name: p.field(camel_case(block.name)) for p in block.params})
+    model.block = block
+    return model
+
+
+@cache
+def state_model(block: type[Block]) -> type[StrictModel]:
+    """The model of a state running `block`: the union's arm for `block: <name>`."""
+    fields: dict[str, Any] = {
+        "block": (Literal[block.name], Field(description=block.doc)),
+        "description": (str, Field("", description="what this state is for")),
+        "params": (params_model(block), Field(default_factory=dict, validate_default=True,
+                                              description=f"the parameters of {block.name}")),
+        "transitions": (dict[str, str], Field(
+            default_factory=dict, description=f"where each outcome of the state goes: a state of this machine or one "
+                                              f"of its outcomes ({block.name} ends {', '.join(block.all_outcomes())}"
+                                              f"{' or as its child machine' if block.container else ''})")),
+    }
+    if block.container:
+        fields["machine"] = (Machine, Field(description="the child machine: its start, outcomes and states"))
+    return create_model(f"{camel_case(block.name)}State", __base__=StrictModel, __doc__=block.doc, **fields)
+
+
+def product_blocks() -> dict[str, type[Block]]:
+    """The blocks behavior files may use (tests register their own, named test_*)."""
+    return {name: block for name, block in sorted(registry().items()) if not name.startswith("test_")}
+
+
+@cache
+def models() -> type[BehaviorFile]:
+    """The file model, completed with the union of every product block's state (built once)."""
+    arms = tuple(state_model(block) for block in product_blocks().values())
+    state = Annotated[Union[arms], Field(discriminator="block"), WrapValidator(_state_as_written)]  # noqa: UP007
+    namespace = {"State": state}
+    Machine.model_rebuild(_types_namespace=namespace)
+    BehaviorFile.model_rebuild(_types_namespace=namespace)
+    for arm in arms:
+        arm.model_rebuild()
+    return BehaviorFile
 
 
 def behavior_schema() -> dict[str, Any]:
-    states: list[dict[str, Any]] = []
-    for name, block in sorted(registry().items()):
-        if name.startswith("test_"):
-            continue
-        entry: dict[str, Any] = {
-            "type": "object", "additionalProperties": False, "required": ["block", "transitions"],
-            "properties": {
-                "block": {"const": name, "description": block.doc},
-                "description": {"type": "string"},
-                "params": {"type": "object", "additionalProperties": False,
-                           "properties": {p.name: p.schema() for p in block.params},
-                           "required": [p.name for p in block.params if p.required]},
-                "transitions": {"type": "object", "additionalProperties": {"type": "string"},
-                                "propertyNames": {"enum": list(block.all_outcomes())}},
-            }}
-        if block.container:
-            entry["properties"]["machine"] = {"$ref": "#/$defs/machine"}
-            entry["required"].append("machine")
-        states.append(entry)
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "ROSCo-LCM behavior",
-        "type": "object",
-        "required": ["format", "name", "start", "states"],
-        "properties": {"format": {"const": FORMAT}, "name": {"type": "string"},
-                       "description": {"type": "string"},
-                       "start": {"type": "string"}, "outcomes": {"$ref": "#/$defs/outcomes"},
-                       "states": {"$ref": "#/$defs/states"}},
-        "$defs": {
-            "outcomes": {"type": "array", "items": {"type": "string"}, "uniqueItems": True},
-            "states": {"type": "object", "additionalProperties": {"oneOf": states}},
-            "machine": {"type": "object", "required": ["start", "states"],
-                        "properties": {"start": {"type": "string"}, "outcomes": {"$ref": "#/$defs/outcomes"},
-                                       "states": {"$ref": "#/$defs/states"}}},
-        },
-    }
+    """The JSON Schema of behavior files (`rosco blocks --schema`): the models' own."""
+    return json_schema(models())
+
+
+__all__ = ["DEFAULT_OUTCOMES", "FORMAT", "ONE_LEVEL", "BehaviorFile", "BlockParams", "Machine", "behavior_schema",
+           "models", "params_model", "product_blocks", "state_model"]

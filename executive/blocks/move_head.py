@@ -8,6 +8,7 @@ from lcmtypes import head_key_frame_t, move_head_goal_t
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import call
 from executive.params import Param
+from pr2_description import HEAD_JOINTS
 from rosco.channels import MOVE_HEAD
 
 
@@ -15,9 +16,9 @@ from rosco.channels import MOVE_HEAD
 class MoveHead(Block):
     name = "move_head"
     doc = "Moves the head through pan/tilt key frames (degrees; positive tilt looks down)."
-    params = (Param("key_frames", "list", "the key frames", item=(
-                  Param("pan", "float", "pan, left positive", 0.0, unit="deg", minimum=-172.0, maximum=172.0),
-                  Param("tilt", "float", "tilt, down positive", 0.0, unit="deg", minimum=-27.0, maximum=80.0),
+    params = (Param("key_frames", "list", "the key frames", each="key frame", item=(
+                  Param("pan", "float", "pan, left positive", 0.0, unit="deg", joint=HEAD_JOINTS[0]),
+                  Param("tilt", "float", "tilt, down positive", 0.0, unit="deg", joint=HEAD_JOINTS[1]),
                   Param("time", "float", "seconds from the previous key frame", 1.0, unit="s",
                         minimum=0.1, maximum=60.0))),)
 

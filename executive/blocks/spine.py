@@ -8,6 +8,7 @@ from lcmtypes import spine_goal_t
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import call
 from executive.params import Param
+from pr2_description import TORSO_JOINT
 from rosco.channels import SPINE
 
 
@@ -15,7 +16,7 @@ from rosco.channels import SPINE
 class Spine(Block):
     name = "spine"
     doc = "Raises or lowers the torso (it moves at 1.3 cm/s)."
-    params = (Param("height", "float", "torso lift above its lowest", 15.0, unit="cm", minimum=0.0, maximum=33.0),)
+    params = (Param("height", "float", "torso lift above its lowest", 15.0, unit="cm", joint=TORSO_JOINT),)
 
     def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
         goal = spine_goal_t()

@@ -18,7 +18,7 @@ class VelocityPriority(Block):
            "seconds after the previous one of the same arm; points it cannot reach in time are skipped. "
            "Compliant (bounded effort): for contact motions on drawers and switches.")
     params = (Param("frame", "frame", "the frame of every waypoint", "task_frame"),
-              Param("waypoints", "list", "the tool-frame poses", item=(
+              Param("waypoints", "list", "the tool-frame poses", each="waypoint", item=(
                   Param("arm", "choice", "which gripper", "right", choices=("left", "right")),
                   *(Param(axis, "float", f"position {axis}", 0.0, unit="m", minimum=-5.0, maximum=5.0)
                     for axis in "xyz"),

@@ -1,4 +1,4 @@
-# expect: field 'start': no 'start': name the state the machine begins in
+# expect: field 'start': is missing; give the name of the state the machine begins in
 format: 1
 name: bad
 states:

@@ -1,4 +1,4 @@
-# expect: field 'format': 'format' must be 1
+# expect: :2: field 'format': is missing; give the version of the file format: 1
 name: bad
 start: wait
 states:

@@ -30,7 +30,7 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 KINDS = ("float", "int", "bool", "str", "frame", "choice", "list", "joints")
 REQUIRED = object()  # the default of a parameter that has none
-URDF_DIGITS = 2      # pr2.urdf writes radians to 6 digits (80 deg is 79.9998 there): limits to 0.01 deg / cm
+URDF_DIGITS = 2      # a joint's limits in deg / cm to 0.01, rounded inward: the arm service refuses what is out
 
 
 @dataclass(frozen=True)
@@ -56,8 +56,9 @@ class Param:
         if self.joint:
             if self.minimum is not None or self.maximum is not None:
                 raise ValueError(f"parameter {self.name!r}: the range of a joint is its URDF limits")
-            object.__setattr__(self, "minimum", _in_unit(joint_limits()[self.joint].lower, self.unit))
-            object.__setattr__(self, "maximum", _in_unit(joint_limits()[self.joint].upper, self.unit))
+            limits = joint_limits()[self.joint]
+            object.__setattr__(self, "minimum", _in_unit(limits.lower, self.unit, math.ceil))
+            object.__setattr__(self, "maximum", _in_unit(limits.upper, self.unit, math.floor))
 
     @property
     def required(self) -> bool:
@@ -220,8 +221,13 @@ def as_written(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _in_unit(si: float, unit: str) -> float | None:
-    return None if math.isinf(si) else round(si / UNITS[unit][1], URDF_DIGITS)
+def _in_unit(si: float, unit: str, inward: Callable[[float], int]) -> float | None:
+    """A URDF limit in `unit` to URDF_DIGITS, rounded inward (ceil for a lower limit, floor for an
+    upper one); 1e-6 of the last digit forgives the division (0.33 m / 0.01 is 33 cm, not 32.99)."""
+    if math.isinf(si):
+        return None
+    scaled = si / UNITS[unit][1] * 10**URDF_DIGITS
+    return inward(scaled + (1e-6 if inward is math.floor else -1e-6)) / 10**URDF_DIGITS
 
 
 def _num(value: float | None) -> str:

@@ -37,7 +37,7 @@ def _format_in_words(value: Any, handler: Any) -> Any:
     try:
         return handler(value)
     except ValidationError:
-        raise ValueError(f"must be {FORMAT} (this executive reads format {FORMAT}), got {value!r}") from None
+        raise ValueError(f"must be {FORMAT} (this executive reads format {FORMAT}), got {as_written(value)}") from None
 
 
 class Machine(StrictModel):
@@ -102,7 +102,8 @@ def params_model(block: type[Block]) -> type[BlockParams]:
 
 @cache
 def state_model(block: type[Block]) -> type[StrictModel]:
-    """The model of a state running `block`: the union's arm for `block: <name>`."""
+    """The model of a state running `block`: the union's arm for `block: <name>` (a container's
+    holds the Machine, which models() completes: call it first)."""
     fields: dict[str, Any] = {
         "block": (Literal[block.name], Field(description=block.doc)),
         "description": (str, Field("", description="what this state is for")),

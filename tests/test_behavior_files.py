@@ -16,9 +16,11 @@ from pathlib import Path
 import pytest
 
 from executive.behavior import BehaviorError, load_behavior
-from executive.schema import behavior_schema, models
+from executive.params import UNITS, Param
+from executive.schema import behavior_schema, models, product_blocks
 from executive.service import COMMAND_CHANNEL
 from lcmtypes import executive_command_t
+from pr2_description import ARM_JOINTS, HEAD_JOINTS, TORSO_JOINT, joint_limits
 from rosco.bus import Bus
 from rosco.cli import main
 from rosco.yamlfile import load
@@ -98,7 +100,7 @@ CASES = [
          "(l_shoulder_pan_joint's limits in pr2.urdf), got 140"),
     Case("head_beyond_its_tilt", behavior("  look:", "    block: move_head",
                                           "    params: {key_frames: [{pan: 30, tilt: 85}]}", f"    {WIRED}"),
-         "{file}:7: state 'look': field 'params.key_frames[0].tilt': key frame 1: must be between -27 and 80 deg "
+         "{file}:7: state 'look': field 'params.key_frames[0].tilt': key frame 1: must be between -26.99 and 79.99 deg "
          "(head_tilt_joint's limits in pr2.urdf), got 85"),
     Case("torso_beyond_its_travel", behavior("  lift:", "    block: spine", "    params: {height: 35}", f"    {WIRED}"),
          "{file}:7: state 'lift': field 'params.height': must be between 0 and 33 cm (torso_lift_joint's limits "
@@ -193,6 +195,34 @@ def test_the_rosco_command_refuses_to_run_a_bad_file_without_a_traceback(folder:
                           check=False, capture_output=True, text=True, timeout=120, cwd=REPO,
                           env={**os.environ, "ROSCO_BEHAVIOR_PATH": str(folder)})
     assert (done.returncode, done.stdout, done.stderr) == (2, "", f"rosco run: error: {message(case, folder)}\n")
+
+
+def joint_params(params: tuple[Param, ...]) -> list[Param]:
+    """Every parameter (list items' fields included) whose range is a joint's, one per joint."""
+    out = []
+    for param in params:
+        if param.joint:
+            out.append(param)
+        out += [Param(j, "float", j, unit=param.unit, joint=j) for j in param.joints]
+        out += joint_params(param.item) if isinstance(param.item, tuple) else []
+    return out
+
+
+def test_joint_ranges_are_pr2_urdfs_limits_rounded_inward():
+    """Not retyped: every angle or height a block takes is checked against its joint's limits in
+    the unit people write, never wider (the arm service refuses what is outside)."""
+    found = {}
+    for block in product_blocks().values():
+        for param in joint_params(block.params):
+            limits, factor = joint_limits()[param.joint], UNITS[param.unit][1]
+            found[param.joint] = param
+            if limits.continuous:
+                assert param.minimum is None and param.maximum is None
+                continue
+            assert limits.lower <= param.minimum * factor < limits.lower + 0.01 * factor, param
+            assert limits.upper - 0.01 * factor < param.maximum * factor <= limits.upper, param
+    assert set(found) == {*ARM_JOINTS["left"], *ARM_JOINTS["right"], *HEAD_JOINTS, TORSO_JOINT}
+    assert (found[TORSO_JOINT].minimum, found[TORSO_JOINT].maximum, found[TORSO_JOINT].unit) == (0.0, 33.0, "cm")
 
 
 # --- the JSON Schema ---------------------------------------------------------------------------

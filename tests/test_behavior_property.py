@@ -27,6 +27,7 @@ from rosco.errors import UserError
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((REPO / "behaviors").glob("*.yaml"))
+SHIPPED_DATA = [yaml.safe_load(path.read_text()) for path in SHIPPED]
 BLOCKS = list(product_blocks().values())
 NAMES = ["a", "b", "grasp", "open_drawer", "wait", "params", "block", "machine", "1"]
 OUTCOMES = ["succeeded", "aborted", "done", "failed", "timed_out", "detected_event"]
@@ -65,7 +66,8 @@ def right_value(param: Param, inside: bool = False) -> st.SearchStrategy[Any]:
     if param.kind == "str":
         if param.name == "file":
             return st.just("child.yaml") if inside else st.sampled_from(CHILDREN)
-        return st.from_regex(param.pattern, fullmatch=True) if inside and param.pattern else st.text(max_size=12)
+        pattern = getattr(param, "pattern", "")   # a text with a rule of its own (speak's voice)
+        return st.from_regex(pattern, fullmatch=True) if inside and pattern else st.text(max_size=12)
     if param.kind == "joints":
         if inside:
             limits = [Param(j, "float", j, unit=param.unit, joint=j) for j in param.joints]
@@ -131,7 +133,7 @@ def paths(node: Any, at: tuple = ()) -> list[tuple]:
 @st.composite
 def mutated_shipped(draw: st.DrawFn) -> str:
     """A shipped behavior with a few things broken, as YAML text."""
-    doc = copy.deepcopy(yaml.safe_load(draw(st.sampled_from(SHIPPED)).read_text()))
+    doc = copy.deepcopy(draw(st.sampled_from(SHIPPED_DATA)))
     for _ in range(draw(st.integers(1, 4))):
         where = draw(st.sampled_from(paths(doc)))
         parent = doc

@@ -17,7 +17,6 @@ def arm_angles(side: str) -> Param:
                  joints=tuple(ARM_JOINTS[side]))
 
 
-
 @register
 class JointSequence(Block):
     name = "joint_sequence"

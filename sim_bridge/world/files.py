@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal, Protocol
 
 from pydantic import AfterValidator, ConfigDict, Field, ValidationInfo, create_model, field_validator, model_validator
 
@@ -29,8 +29,15 @@ from rosco import schema
 from rosco.schema import FieldError, FiniteFloat, Loc, SchemaError, StrictModel
 from rosco.yamlfile import LineDict, LineList, YamlFileError, load
 
-if TYPE_CHECKING:
-    from sim_bridge.world.core import Mechanism
+
+class MechanismKind(Protocol):
+    """What the files need of a mechanism class (world.core.Mechanism): its kind's name and its
+    parameters' model. A protocol, so that core (which builds from the files) is the only one
+    of the two that imports the other."""
+
+    kind: ClassVar[str]
+    Params: ClassVar[type[StrictModel]]
+
 
 HOME_FORMAT = 1
 RESERVED_NAMES = ("lights",)   # ground truth lists the rooms' lights under this key
@@ -179,7 +186,7 @@ class Declaration:
     """A checked entry, in build order (an entry before those attached to it)."""
 
     name: str
-    kind: type[Mechanism]
+    kind: type[MechanismKind]
     pose: PoseSpec
     params: StrictModel
     parent: str | None          # the entry it is attached to: its pose is in that one's frame
@@ -200,7 +207,7 @@ class _ParamsOf(StrictModel):
 
 
 @cache
-def params_model(kind: type[Mechanism]) -> type[_ParamsOf]:
+def params_model(kind: type[MechanismKind]) -> type[_ParamsOf]:
     """The model of an entry's `params` of this kind; required if the kind has required params."""
     required = [name for name, info in kind.Params.model_fields.items() if info.is_required()]
     if required:
@@ -258,11 +265,11 @@ def _room_names(data: LineDict) -> dict[int, str]:
 class _Reader:
     """Reads a home's files, collecting every problem (per file, by line) before giving up."""
 
-    def __init__(self, home_file: Path, kinds: dict[str, type[Mechanism]]) -> None:
+    def __init__(self, home_file: Path, kinds: dict[str, type[MechanismKind]]) -> None:
         self.home_file, self.kinds = home_file, kinds
         self.problems: dict[Path, list[str]] = {}
         self.seen: dict[str, tuple[Path, int]] = {}             # name -> where it was first used
-        self.declared: dict[str, type[Mechanism]] = {}          # name -> kind, in build order
+        self.declared: dict[str, type[MechanismKind]] = {}          # name -> kind, in build order
         self.params: dict[tuple[Path, Loc], StrictModel] = {}
 
     def read(self) -> World:
@@ -375,7 +382,7 @@ def _line(problem: str) -> int:
     return int(number) if number.isdigit() else 0
 
 
-def read_world(home_file: Path, kinds: dict[str, type[Mechanism]]) -> World:
+def read_world(home_file: Path, kinds: dict[str, type[MechanismKind]]) -> World:
     """The home file and the files it includes, checked; HomeFileError lists every problem."""
     return _Reader(home_file, kinds).read()
 

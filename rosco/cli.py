@@ -2,7 +2,9 @@
 
 The backbone knows nothing above it, so it does not list them: every package that has
 commands declares a `register(subparsers)` function in the `rosco.commands` entry-point group
-of pyproject.toml, and this module loads what is installed.
+of pyproject.toml, one entry per command it adds, and this module loads what is installed:
+only the module of the command asked for (a command's start-up then costs that module's
+imports, not every part's), or all of them for help and for a word no entry names.
 """
 from __future__ import annotations
 
@@ -15,21 +17,25 @@ from rosco.errors import UserError
 COMMAND_GROUP = "rosco.commands"
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser with the sub-commands of the command `argv` names (all, if it names none)."""
     parser = argparse.ArgumentParser(prog="rosco", description="ROSCo on LCM: behaviors for a simulated PR2")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     registered = entry_points(group=COMMAND_GROUP)
     if not registered:
         raise UserError(f"no sub-commands are installed (entry-point group '{COMMAND_GROUP}'): "
                         f"install the project first, e.g. `make venv`")
-    for entry in registered:
-        entry.load()(subparsers)
+    word = next((arg for arg in argv or () if not arg.startswith("-")), None)
+    chosen = [entry for entry in registered if entry.name == word] or list(registered)
+    for value in dict.fromkeys(entry.value for entry in chosen):
+        next(entry for entry in chosen if entry.value == value).load()(subparsers)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     try:
-        parser = build_parser()
+        parser = build_parser(argv)
     except UserError as err:
         print(f"rosco: error: {err}", file=sys.stderr)
         return err.exit_code

@@ -34,7 +34,7 @@ from rosco import schema
 from rosco.errors import UserError
 from rosco.frames import Transform
 from rosco.paths import rosco_home
-from rosco.schema import FieldError, FiniteFloat, StrictModel
+from rosco.schema import FiniteFloat, StrictModel
 from rosco.yamlfile import load
 
 REPO = Path(__file__).resolve().parents[1]
@@ -411,12 +411,8 @@ class _DeploymentsFile(StrictModel):
 
     @model_validator(mode="after")
     def _unique(self) -> "_DeploymentsFile":
-        seen: set[str] = set()
-        for index, entry in enumerate(self.deployments):
-            if entry.name in seen:
-                raise FieldError(f"the name '{entry.name}' is used twice in the file; give each deployment its own",
-                                 "deployments", index, "name")
-            seen.add(entry.name)
+        schema.require_unique_names(self.deployments, "deployments", lambda name: (
+            f"the name '{name}' is used twice in the file; give each deployment its own"))
         return self
 
 

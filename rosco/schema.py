@@ -99,6 +99,16 @@ class StrictModel(BaseModel):
         return model
 
 
+def require_unique_names(items: list[Any], field: str, message: Callable[[str], str]) -> None:
+    """FieldError on the `name` of the first item of `items` (the model's list `field`) whose
+    name an earlier item already has: for a model validator over a list of named things."""
+    seen: set[str] = set()
+    for index, item in enumerate(items):
+        if item.name in seen:
+            raise FieldError(message(item.name), field, index, "name")
+        seen.add(item.name)
+
+
 def line_of(model: BaseModel) -> int:
     """The line of the mapping a StrictModel was validated from (0 if not from a LineDict)."""
     return getattr(model, "_line", 0) or 0
@@ -302,4 +312,4 @@ def _got(value: Any) -> str:
 
 
 __all__ = ["FieldError", "FiniteFloat", "Loc", "Place", "SchemaError", "StrictModel", "json_schema",
-           "line_of", "validate"]
+           "line_of", "require_unique_names", "validate"]

@@ -97,3 +97,15 @@ def test_the_base_refuses_a_bad_map_in_one_line(tmp_path: Path):
     assert done.returncode == 2, done.stderr
     assert done.stderr.strip() == (f"base: error: {path}:3: field 'origin[2]': must be a finite number "
                                    f"(not .nan or .inf), got .inf")
+
+
+def test_a_deployment_name_used_twice_is_refused_on_its_second_line(tmp_path: Path):
+    from homes.deployments import DeploymentError, load_deployments_file
+
+    path = tmp_path / "deployments.yaml"
+    path.write_text("format: 1\ndeployments:\n  - {name: lamp, behavior: b.yaml, tag: 1}\n"
+                    "  - {name: door, behavior: b.yaml, tag: 2}\n  - {name: lamp, behavior: c.yaml, tag: 3}\n")
+    with pytest.raises(DeploymentError) as refused:
+        load_deployments_file(path)
+    assert str(refused.value) == (f"{path}:5: deployments[2]: field 'name': the name 'lamp' is used twice in "
+                                  f"the file; give each deployment its own")

@@ -164,12 +164,8 @@ class HomeFile(StrictModel):
 
     @model_validator(mode="after")
     def _unique_rooms(self) -> "HomeFile":
-        seen: set[str] = set()
-        for index, room in enumerate(self.rooms):
-            if room.name in seen:
-                raise FieldError(f"a second room named '{room.name}'; give each room its own name",
-                                 "rooms", index, "name")
-            seen.add(room.name)
+        schema.require_unique_names(self.rooms, "rooms", lambda name: (
+            f"a second room named '{name}'; give each room its own name"))
         return self
 
 

@@ -36,4 +36,5 @@ clean:
 
 # Regenerate the committed Python of lcmtypes/*.lcm (tests/test_lcmtypes.py checks it).
 lcmtypes: $(STAMP)
+	rm -f lcmtypes/__init__.py  # lcm-gen appends new types to an old one, out of order
 	$(BIN)/lcm-gen -p --ppath . $$(ls lcmtypes/*.lcm | sort)

@@ -7,5 +7,8 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "executive": ("benchmarks.executive", "per-transition cost of a 1,000-node behavior vs. bare transitions; load time"),
     "sim": ("benchmarks.sim", "raw PyBullet vs. the full sim bridge (real-time factors), snapshot cost"),
     "perception": ("benchmarks.perception", "tag pose errors at 1 m and 2 m, face frame error, snapshot round trip"),
+    "set": ("benchmarks.set", "the launched set vs its simulator alone: real-time factors idle and in a behavior, "
+                              "idle CPU per process, memory"),
+    "profile": ("benchmarks.profile", "py-spy on every process of the launched default set: CPU and hottest frames"),
     "control": ("benchmarks.control", "halt on cancel, straight-line error, navigate / refined goal errors vs ground truth"),
 }

@@ -56,6 +56,19 @@ def _raw_rtf(sim_seconds: float) -> float:
         p.disconnect(client)
 
 
+def bridge_rtf(sim_seconds: float) -> float:
+    """The bridge alone, in this process, on a private port, every default publisher on."""
+    url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"
+    with Bus("bench-sim", url) as bus:
+        bridge = SimBridge(bus)
+        try:
+            start = time.perf_counter()
+            bridge.run(threading.Event(), rtf=None, duration_s=sim_seconds)
+            return sim_seconds / (time.perf_counter() - start)
+        finally:
+            bridge.close()
+
+
 def run(n: int | None = None, quiet: bool = False) -> dict:
     sim_seconds = float(n) if n else DEFAULT_SIM_SECONDS
     url = os.environ.get("LCM_DEFAULT_URL") or f"udpm://239.255.76.67:{random.randrange(20000, 60000)}?ttl=0"

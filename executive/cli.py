@@ -17,6 +17,7 @@ from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
 from lcmtypes import executive_command_t, executive_status_t, trigger_t
 from rosco.bus import Bus
 from rosco.errors import UserError
+from rosco.launch.config import real_time_factor
 
 EXIT_CODES = {"succeeded": 0, "aborted": 1, "invalid": 2, "preempted": 3}
 OTHER_OUTCOME_EXIT = 4
@@ -31,6 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--node", help="run only this node (its path, e.g. grasp/close_gripper)")
     run.add_argument("--step", action="store_true", help="wait for `rosco step` before each node")
     run.add_argument("--launch", metavar="SET", help="bring this launch set up for the run, take it down after")
+    run.add_argument("--rtf", type=real_time_factor, metavar="X|max",
+                     help="with --launch: the simulator's speed, X times real time or 'max' (default 1)")
     run.set_defaults(func=run_behavior)
     for name, what in (("stop", "stop the run: the active node is cancelled, motion halts"),
                        ("step", "let the next node start (step mode)"),
@@ -114,6 +117,9 @@ def run_behavior(args: argparse.Namespace) -> int:
             args.file = found
     if args.file is None:
         raise UserError("name a behavior file, or --deployment NAME")
+    if args.rtf and not args.launch:
+        raise UserError("--rtf sets the speed of the set that --launch brings up: add --launch default, "
+                        "or start the set with `rosco launch default --rtf X`")
     path = _runnable(args.file)
     behavior = load_behavior(path)  # BehaviorError: printed, exit 2, nothing runs
     if args.node and args.node not in dict(behavior.walk()):
@@ -123,7 +129,7 @@ def run_behavior(args: argparse.Namespace) -> int:
             from rosco.launch.handle import launched
 
             print(f"== launching '{args.launch}'", flush=True)
-            stack.enter_context(launched(args.launch))
+            stack.enter_context(launched(args.launch, env={"ROSCO_RTF": args.rtf} if args.rtf else None))
         bus = stack.enter_context(Bus("rosco-run"))
         follower = StatusFollower(bus)
         run_id = start_run(bus, follower, path, node=args.node, step=args.step,

@@ -16,8 +16,7 @@ from executive import confine
 from executive.behavior import load_behavior
 from executive.engine import Executor, NodeStatus, run_node
 from executive.services import Services
-from lcmtypes import detect_tags_goal_t, executive_command_t, executive_status_t, node_status_t
-from rosco.channels import DETECT_TAGS
+from lcmtypes import executive_command_t, executive_status_t, node_status_t
 from rosco.errors import UserError
 from rosco.process import ProcessContext
 
@@ -110,15 +109,10 @@ class ExecutiveService:
             deployment = DeploymentStore(home).get(name)
         except DeploymentError as err:
             return str(err)
-        tag = deployment.tag_frame
-        goal = detect_tags_goal_t()
-        goal.ids, goal.n, goal.timeout_s = [deployment.tag_id], 1, TAG_SEARCH_S
-        if tag not in self.services.frames.frames():
-            handle, _ = self.services.call(DETECT_TAGS, goal, threading.Event(), timeout=TAG_SEARCH_S + 5)
-            if handle.result is None or handle.result.n_missing:
-                return (f"deployment '{name}': tag {deployment.tag_id} is not in view: place the robot so its "
-                        "head camera sees the tag")
-        self.services.set_frame("task_frame", tag, deployment.offset.transform())
+        if not self.services.look_for_tag(deployment.tag_id, TAG_SEARCH_S, threading.Event()):
+            return (f"deployment '{name}': tag {deployment.tag_id} is not in view: place the robot so its "
+                    "head camera sees the tag")
+        self.services.set_frame("task_frame", deployment.tag_frame, deployment.offset.transform())
         return None
 
     def _on_progress(self, executor: Executor, node: NodeStatus | None) -> None:

@@ -8,13 +8,16 @@ from __future__ import annotations
 import threading
 from typing import Any
 
+from lcmtypes import detect_tags_goal_t
+
 from rosco.actions import ActionClient
 from rosco.bus import Bus
-from rosco.channels import ActionSpec
+from rosco.channels import DETECT_TAGS, ActionSpec
 from rosco.clock import Clock
 from rosco.frames import Transform, TransformBuffer, publish_transforms, transform_msg
 
 NAMED_FRAME_PERIOD_S = 1.0  # named frames are re-sent so late listeners learn them too
+TAG_FRAME_WAIT_S = 2.0      # for a tag frame perception published with its detect_tags result
 
 
 class Services:
@@ -40,6 +43,20 @@ class Services:
             if spec.name not in self._clients:
                 self._clients[spec.name] = ActionClient(self.bus, self.clock, spec)
             return self._clients[spec.name]
+
+    def look_for_tag(self, tag_id: int, search_s: float, cancelled: threading.Event) -> bool:
+        """Asks perception to look for the tag now: one look when its frame is known already (to
+        refresh it), else a search of up to `search_s`. True when tag_<id> is known afterwards,
+        seen now or at its last known pose. Perception does not look unless asked."""
+        frame = f"tag_{tag_id}"
+        known = frame in self.frames.frames()
+        goal = detect_tags_goal_t()
+        goal.ids, goal.n, goal.timeout_s = [tag_id], 1, 0.0 if known else search_s
+        handle, _ = self.call(DETECT_TAGS, goal, cancelled, timeout=goal.timeout_s + 15.0)
+        seen = handle.result is not None and not handle.result.n_missing
+        if seen and not known:     # the frame went out on tf just before the result
+            self.clock.wait_until(lambda: frame in self.frames.frames(), TAG_FRAME_WAIT_S, stop=cancelled)
+        return frame in self.frames.frames()
 
     def set_frame(self, name: str, parent: str, transform: Transform) -> None:
         """A named frame (frozen, origin, tag, face, task): kept at its last pose, shared on tf."""

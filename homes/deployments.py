@@ -220,6 +220,19 @@ class DeploymentStore:
         self.shipped = HOMES_DIR / home / DEPLOYMENTS_FILE
 
     # -- reading -------------------------------------------------------------------------
+    def signature(self) -> tuple[tuple[int, int] | None, ...]:
+        """Changes whenever a transaction wrote (SQLite writes the database or its WAL file), so a
+        reader can skip reading a store that did not change: (mtime ns, size) of both files."""
+        out = []
+        for path in (self.path, self.path.with_name(self.path.name + "-wal")):
+            try:
+                stat = path.stat()
+            except FileNotFoundError:
+                out.append(None)
+            else:
+                out.append((stat.st_mtime_ns, stat.st_size))
+        return tuple(out)
+
     def list(self) -> list[Deployment]:
         with self._transaction(write=False) as db:
             return [_row_to_deployment(r) for r in db.execute("SELECT * FROM deployments ORDER BY name")]

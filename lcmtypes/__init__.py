@@ -59,6 +59,7 @@ from .gripper_wait_result_t import gripper_wait_result_t as gripper_wait_result_
 from .gripper_signals_t import gripper_signals_t as gripper_signals_t
 from .tag_detection_t import tag_detection_t as tag_detection_t
 from .tag_detections_t import tag_detections_t as tag_detections_t
+from .watch_tags_t import watch_tags_t as watch_tags_t
 from .detect_tags_goal_t import detect_tags_goal_t as detect_tags_goal_t
 from .detect_tags_result_t import detect_tags_result_t as detect_tags_result_t
 from .detect_face_goal_t import detect_face_goal_t as detect_face_goal_t

@@ -227,9 +227,12 @@ BASE_TOPICS: tuple[Channel, ...] = (
             "where the base is (\"2D pose estimate\"): the localizer searches around it"),
 )
 # --- services/perception topics ---
+WATCH_TAGS_CHANNEL = "perception/watch_tags"
 PERCEPTION_TOPICS: tuple[Channel, ...] = (
     Channel("perception/tags", lcmtypes.tag_detections_t, "perception", None, ("executive", "rosco spy"),
-            "every capture's ArUco tags with their poses (--tag-hz loop and detect_tags goals)"),
+            "every capture's ArUco tags with their poses (detect_tags goals, and looks while a watch is alive)"),
+    Channel(WATCH_TAGS_CHANNEL, lcmtypes.watch_tags_t, "any listener", None, ("perception",),
+            "a watch: look for tags at perception's --tag-hz while it lasts (`rosco frames --watch-tags`)"),
     Channel("clicked_point", lcmtypes.point_stamped_t, "rosco click", None, ("executive",),
             "a 3D point a person picked, in header.frame_id (create_origin waits for one)"),
 )

@@ -10,6 +10,7 @@ time instead: a server that is dead stays dead however fast the simulator runs.
 """
 from __future__ import annotations
 
+import heapq
 import math
 import os
 import threading
@@ -37,9 +38,30 @@ class Clock:
         self._sim_utime: int | None = None
         self._rtf = 1.0
         self._cond = threading.Condition()
+        self._targets: list[int] = []     # heap: the sim times sleepers wait for
         self._bus = bus
         if bus is not None and mode != "wall":
             bus.subscribe(SIM_CLOCK_CHANNEL, sim_clock_t, self._on_clock)
+
+    @classmethod
+    def driven(cls) -> "Clock":
+        """Sim time set by `advance` in this process: the simulator's own clock, which would
+        otherwise decode every clock message it publishes."""
+        clock = cls(None, "wall")
+        clock.mode = "sim"
+        return clock
+
+    def advance(self, utime: int) -> None:
+        with self._cond:
+            first = self._sim_utime is None
+            self._sim_utime = utime
+            self._wake_due(first)
+
+    def _wake_due(self, first: bool) -> None:
+        """Wakes the sleepers only when one's time came (or the first sim time arrived): a clock
+        at 120 Hz of sim time would otherwise wake every sleeping thread of a process each tick."""
+        if first or (self._targets and self._targets[0] <= self._sim_utime):
+            self._cond.notify_all()
 
     def _on_clock(self, msg: sim_clock_t) -> None:
         if msg.utime < 0 or not math.isfinite(msg.real_time_factor) or msg.real_time_factor < 0:
@@ -47,10 +69,11 @@ class Clock:
                                   msg.utime, msg.real_time_factor)
             return
         with self._cond:
-            if self._sim_utime is None or msg.utime >= self._sim_utime:
+            first = self._sim_utime is None
+            if first or msg.utime >= self._sim_utime:
                 self._sim_utime = msg.utime
                 self._rtf = msg.real_time_factor or self._rtf
-            self._cond.notify_all()
+            self._wake_due(first)
 
     @property
     def is_sim(self) -> bool:
@@ -79,11 +102,16 @@ class Clock:
             return not waiter.wait(seconds)
         target = self.now_utime() + int(seconds * 1e6)
         with self._cond:
-            while (self._sim_utime or 0) < target:
-                if stop is not None and stop.is_set():
-                    return False
-                # Short wall waits so a stop request or a stalled sim is noticed.
-                self._cond.wait(timeout=0.05)
+            heapq.heappush(self._targets, target)
+            try:
+                while (self._sim_utime or 0) < target:
+                    if stop is not None and stop.is_set():
+                        return False
+                    # Short wall waits so a stop request or a stalled sim is noticed.
+                    self._cond.wait(timeout=0.05)
+            finally:
+                self._targets.remove(target)
+                heapq.heapify(self._targets)
         return not (stop and stop.is_set())
 
     def wait_until(self, predicate: Callable[[], bool], timeout: float,

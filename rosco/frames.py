@@ -27,6 +27,9 @@ from rosco.errors import UserError
 TF_CHANNEL = "tf"
 HISTORY_S = 10.0          # how far back a lookup at a past time can go
 MAX_AGE_S = 1.0           # a non-static edge older than this (clock time) is stale
+KEEPALIVE_S = 0.2         # an edge that holds still is re-sent this often: well inside MAX_AGE_S
+MOVED_M = 1e-6            # an edge that moved less than this (and MOVED_RAD) did not move
+MOVED_RAD = 1e-6
 
 
 class FrameError(UserError):
@@ -229,6 +232,40 @@ class TransformBuffer:
         w = (time - t0) / (t1 - t0)
         rotation = Slerp([0.0, 1.0], Rotation.concatenate([a.rotation, b.rotation]))([w])[0]
         return Transform(a.translation + w * (b.translation - a.translation), rotation)
+
+
+class ChangedEdges:
+    """Which of N edges to send at a tick: those that moved since they were last sent, and those
+    due for a keep-alive.
+
+    An edge that starts moving after holding still is sent twice: its held value stamped at
+    the previous tick, then the new one, so a listener interpolating between two messages
+    never blends the still period with the motion.
+    """
+
+    def __init__(self, n: int, keepalive_s: float = KEEPALIVE_S) -> None:
+        self.keepalive_s = keepalive_s
+        self._sent_xyz = np.full((n, 3), np.nan)
+        self._sent_quat = np.full((n, 4), np.nan)
+        self._sent_at = np.full(n, -np.inf)
+        self._last: tuple[float, np.ndarray, np.ndarray] | None = None   # the previous tick
+
+    def select(self, stamp: float, xyz: np.ndarray, quat: np.ndarray) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
+        """(edge index, stamp, translation, quaternion) to send now, in order."""
+        cos_half = np.abs(np.einsum("ij,ij->i", quat, self._sent_quat))
+        moved = ~((np.linalg.norm(xyz - self._sent_xyz, axis=1) <= MOVED_M) & (cos_half >= np.cos(MOVED_RAD / 2)))
+        due = moved | (stamp - self._sent_at >= self.keepalive_s)
+        out = []
+        if self._last is not None:
+            last_stamp, last_xyz, last_quat = self._last
+            for i in np.flatnonzero(moved & np.isfinite(self._sent_at) & (self._sent_at < last_stamp)):
+                out.append((int(i), last_stamp, last_xyz[i], last_quat[i]))
+        for i in np.flatnonzero(due):
+            out.append((int(i), stamp, xyz[i], quat[i]))
+        self._sent_xyz[moved], self._sent_quat[moved] = xyz[moved], quat[moved]
+        self._sent_at[due] = stamp
+        self._last = (stamp, xyz, quat)
+        return out
 
 
 def transform_msg(parent: str, child: str, utime: int, transform: Transform,

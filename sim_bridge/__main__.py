@@ -26,7 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sim_bridge", description=__doc__)
     parser.add_argument("--home", default="default", help="home name (sim_bridge/worlds/NAME, site data in homes/NAME) or home.yaml path")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    parser.add_argument("--rtf", type=parse_rtf, default=1.0, help="real-time factor, or 'max' (default 1)")
+    parser.add_argument("--rtf", default=os.environ.get("ROSCO_RTF") or "1",
+                        help="real-time factor, or 'max' as fast as it can (default: $ROSCO_RTF, else 1)")
     parser.add_argument("--gui", action="store_true", default=os.environ.get("ROSCO_GUI") == "1",
                         help="open PyBullet's window (default: on when ROSCO_GUI=1)")
     parser.add_argument("--stream-hz", type=float, default=0.0,
@@ -42,6 +43,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="how much this run's light differs from the nominal one, drawn from --seed "
                              "(0: none; default 1)")
     args = parser.parse_args(argv)
+    try:
+        args.rtf = parse_rtf(args.rtf)
+    except argparse.ArgumentTypeError as err:   # from $ROSCO_RTF too, so say where it came from
+        parser.error(f"{err} (--rtf, or $ROSCO_RTF)")
     if args.gui and not os.environ.get("DISPLAY"):
         print("sim_bridge: error: --gui (or ROSCO_GUI=1) needs a display, and DISPLAY is not set: run it "
               "on a desktop session (or under xvfb-run), or leave the GUI off", file=sys.stderr)

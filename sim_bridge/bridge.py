@@ -155,6 +155,7 @@ class SimBridge:
             ("ground_truth", GROUND_TRUTH_HZ), ("stream", stream_hz))}
         self._sensing = Schedule(ACCEL_HZ)
         self._servers: list[ActionServer] = []
+        self.clock: Clock | None = None
         self._warn = RateLimitedWarning(log)
         if bus is not None:
             self._connect(bus)
@@ -250,7 +251,7 @@ class SimBridge:
         bus.subscribe("gripper/command", gripper_command_t, self._queue_checked(_gripper_problem,
                                                                                 self._on_gripper_command))
         bus.subscribe("run_stop", run_stop_t, lambda m: self._inbox.append(lambda: self.set_run_stop(m.engaged)))
-        clock = Clock(bus)  # hears its own sim clock, so its actions are stamped in sim time
+        clock = self.clock = Clock.driven()  # its actions are stamped in its own sim time
         self._servers = [
             ActionServer(bus, clock, SNAPSHOT, self._execute_snapshot, validate=_validate_snapshot,
                          policy="queue").start(),
@@ -390,6 +391,8 @@ class SimBridge:
         bus, now = self.bus, self.sim_time
         due = {name: s.due(now) for name, s in self._schedules.items()}
         if due["clock"]:
+            if self.clock is not None:
+                self.clock.advance(self.utime)
             clock = sim_clock_t()
             clock.utime, clock.real_time_factor = self.utime, 0.0
             bus.publish(SIM_CLOCK_CHANNEL, clock)

@@ -132,3 +132,26 @@ def test_a_rate_made_before_the_sim_clock_speaks_follows_it_afterwards(bus, fast
         ticks += 1
     assert ticks == 5
     stop.set()
+
+
+def test_sleepers_wake_when_their_time_comes_not_at_every_tick():
+    """Regression: every clock message woke every sleeping thread of a process (120 Hz of sim
+    time, times the real-time factor, times the threads), a fifth of an idle service's CPU."""
+    clock = Clock.driven()
+    clock.advance(1_000_000)
+    notified = []
+    wake = clock._cond.notify_all
+    clock._cond.notify_all = lambda: (notified.append(clock.now()), wake())
+    woke = []
+    sleeper = threading.Thread(target=lambda: woke.append((clock.sleep(0.5), clock.now())))
+    sleeper.start()
+    assert wait_for(lambda: clock._targets, 2)
+    for tick in range(1, 121):                         # 120 ticks of 10 ms: 1.2 s of sim time
+        clock.advance(1_000_000 + tick * 10_000)
+        if woke:
+            break
+        time.sleep(0.002)
+    sleeper.join(2)
+    assert woke and woke[0][0] and 1.5 <= woke[0][1] < 1.6, woke
+    assert len(notified) <= 2, notified                # the tick that reached 1.5 s, not the 50 before it
+    assert not clock._targets

@@ -52,6 +52,22 @@ def test_the_task_frame_is_the_tag_pose_composed_with_the_offset_and_a_2cm_nudge
     assert np.allclose(task_frame(tag, turned).translation, task_frame(tag, nudged).translation)
 
 
+def test_the_signature_changes_with_every_write_and_only_then():
+    """Readers (perception's task frames) skip reading a store whose signature did not change."""
+    store = DeploymentStore("default")
+    store.list()
+    before = store.signature()
+    store.list()
+    assert store.signature() == before
+    store.adjust("living_light", (0.001, 0.0, 0.0), (0.0, 0.0, 0.0))
+    after = store.signature()
+    assert after != before
+    store.get("living_light")
+    assert store.signature() == after
+    DeploymentStore("default").remove("living_light")      # another writer: the same file changes
+    assert store.signature() != after
+
+
 def test_shipped_deployments_cover_every_tagged_mechanism_and_land_on_it():
     client = p.connect(p.DIRECT)
     try:

@@ -5,7 +5,10 @@ adjust`, garbage and absurd goals refused; and a clicked point reaching its wait
 from __future__ import annotations
 
 import math
+import os
 import random
+import subprocess
+import sys
 import threading
 from dataclasses import dataclass
 from typing import Iterator
@@ -15,11 +18,11 @@ import numpy as np
 import pytest
 
 from benchmarks.perception import Scene, detect_face, detect_tags, rotation_error_deg, snapshot, true_face_xyz
-from lcmtypes import detect_tags_goal_t, tag_detections_t
+from lcmtypes import detect_tags_goal_t, tag_detections_t, watch_tags_t
 from pr2_description import HEAD_CAMERA_FRAME
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, subscribed_by
+from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, WATCH_TAGS_CHANNEL, subscribed_by
 from rosco.cli import main as rosco
 from rosco.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from rosco.clock import Clock
@@ -101,7 +104,7 @@ def test_tag_pose_matches_the_true_pose(world: World, distance: float, max_mm: f
     tag = next(t for t in detections.tags if t.id == WALL_TAG)
     in_odom = world.scene.lookup("odom", f"tag_{WALL_TAG}")
     assert detections.header.frame_id == "odom" and tag.depth_refined
-    assert np.linalg.norm(np.array(tag.pose.position) - in_odom.translation) < 0.002   # the 1 Hz loop may re-place it
+    assert np.linalg.norm(np.array(tag.pose.position) - in_odom.translation) < 1e-6    # nothing re-placed it since
     width = 1280 if detections.camera == "head_hires" else 640
     assert np.all((np.array(tag.corners) >= 0) & (np.array(tag.corners) < width))
 
@@ -117,8 +120,10 @@ def test_a_tag_keeps_its_last_known_pose_when_the_robot_turns_away(world: World)
 
     assert scene.point_head(1.4, 0.0), "the head did not turn"          # look along the wall
     turned = world.clock.now()
+    watch_tags(world, 30.0)                                              # live tags, please
     assert world.clock.wait_until(lambda: any(m.header.utime / 1e6 > turned for m in looks), 10), \
-        "the tag loop took no look after the head turned"
+        "perception took no look while watched"
+    watch_tags(world, 0.0)
     assert all(OTHER_WALL_TAG not in [t.id for t in m.tags] for m in looks if m.header.utime / 1e6 > turned)
     kept = scene.lookup("odom", frame)
     assert np.linalg.norm(kept.translation - seen_before.translation) < 0.001
@@ -136,6 +141,40 @@ def test_a_tag_keeps_its_last_known_pose_when_the_robot_turns_away(world: World)
     turned = world.clock.now()
     assert world.clock.wait_until(lambda: scene.tf.frames()[frame][1] > turned, 5)
     assert np.allclose(scene.lookup("odom", frame).translation, kept.translation, atol=1e-9)
+
+
+def watch_tags(world: World, seconds: float, requester: str = "test") -> None:
+    msg = watch_tags_t()
+    msg.header.utime, msg.requester, msg.duration_s = world.clock.now_utime(), requester, seconds
+    world.bus.publish(WATCH_TAGS_CHANNEL, msg)
+
+
+def test_perception_looks_only_when_asked(world: World):
+    """Regression: a tag loop of its own asked for snapshots all the time, and the simulator spent
+    45 % of its time rendering pictures nobody looked at. Now: looks for goals, and while a watch
+    lasts at --tag-hz (1 Hz); none when the watch ends or runs out."""
+    looks: list[float] = []
+    world.bus.subscribe(TAGS_CHANNEL, tag_detections_t, lambda m: looks.append(m.header.utime / 1e6))
+    clock = world.clock
+    began = clock.now()
+    assert not clock.wait_until(lambda: looks, 4.0), f"looked {len(looks)} times unasked"
+    watch_tags(world, 4.0)
+    watched = clock.now()
+    assert clock.wait_until(lambda: len(looks) >= 3, 20.0), f"{len(looks)} looks while watched"
+    assert clock.wait_until(lambda: clock.now() > watched + 6.0, 20.0)
+    during = [t for t in looks if t > watched]
+    assert 3 <= len(during) <= 6, during                       # 1 Hz for 4 s (one may be under way at the end)
+    quiet = clock.now()
+    assert not clock.wait_until(lambda: any(t > quiet for t in looks), 4.0), "kept looking after the watch ran out"
+    assert all(t > watched for t in looks) and began < watched
+    # `rosco frames --watch-tags` watches while it listens, and ends its watch when done.
+    before = clock.now()
+    shown = subprocess.run([sys.executable, "-m", "rosco.cli", "frames", "--listen", "3", "--watch-tags"],
+                           capture_output=True, text=True, timeout=60, env={**os.environ, **world.env})
+    assert shown.returncode == 0 and "tag_" in shown.stdout, shown.stderr
+    assert any(t > before for t in looks), "rosco frames --watch-tags: perception did not look"
+    ended = clock.now()
+    assert not clock.wait_until(lambda: any(t > ended + 1.5 for t in looks), 4.0), "the CLI's watch outlived it"
 
 
 def test_the_face_frame_is_within_5_cm_of_the_face(world: World):

@@ -8,14 +8,15 @@ from scipy.spatial.transform import Rotation
 
 from executive.blocks import Block, BlockContext, register
 from executive.params import Param
+from rosco.actions.client import ActionServerUnavailable
 from rosco.frames import Transform
 
 
 @register
 class TagFrame(Block):
     name = "tag_frame"
-    doc = ("Makes a frame named after this node at an offset from ArUco tag <tag_id> (its last known pose "
-           "is used when the tag is out of view); waits up to `timeout` for the tag to have been seen.")
+    doc = ("Makes a frame named after this node at an offset from ArUco tag <tag_id>: looks for the tag "
+           "(up to `timeout` if it was never seen; its last known pose is used when it is out of view now).")
     makes_frame = True
     outcomes = ("timed_out",)
     params = (Param("tag_id", "int", "the tag's id", minimum=0, maximum=49),
@@ -26,14 +27,15 @@ class TagFrame(Block):
               Param("roll", "float", "rotation about x", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
               Param("pitch", "float", "rotation about y", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
               Param("yaw", "float", "rotation about z", 0.0, unit="deg", minimum=-180.0, maximum=180.0),
-              Param("timeout", "float", "how long to wait for the tag to be known", 10.0, unit="s",
+              Param("timeout", "float", "how long to look for a tag never seen before", 10.0, unit="s",
                     minimum=0.0, maximum=600.0))
 
     def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
         tag = f"tag_{params['tag_id']}"
-        frames = ctx.services.frames
-        known = ctx.services.clock.wait_until(lambda: tag in frames.frames(), params["timeout"],
-                                              stop=ctx.cancelled)
+        try:
+            known = ctx.services.look_for_tag(params["tag_id"], params["timeout"], ctx.cancelled)
+        except ActionServerUnavailable as err:
+            return ctx.abort(str(err))
         if ctx.cancelled.is_set():
             return "preempted"
         if not known:

@@ -37,6 +37,10 @@ REMEMBERED_CANCEL_S = 5.0  # a cancel for an unknown id waits this long for its 
 # Status changes go out within this delay, coalesced, from the status thread: off
 # the path of a goal's result, which is published at once and carries the status.
 STATUS_COALESCE_S = 0.002
+# With no goal under way nobody waits on this server's liveness but for a new goal: the
+# heartbeat slows to 5 Hz (3.5 beats inside a client's 0.7 s lost timeout), half the traffic of
+# the dozen idle servers of a launched set.
+IDLE_PERIOD_S = 0.2
 
 
 class InvalidTransition(RuntimeError):
@@ -348,7 +352,9 @@ class ActionServer:
                 with self._lock:
                     self._changed.clear()
                 self._publish_status(None)
-                next_beat = now + self._period
+                with self._lock:
+                    busy = any(not h.is_done for h in self._goals.values())
+                next_beat = now + (self._period if busy else max(self._period, IDLE_PERIOD_S))
                 continue
             with self._lock:
                 if not self._changed:

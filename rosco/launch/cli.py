@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -15,7 +16,7 @@ from lcmtypes import process_status_t
 
 from rosco.bus import lcm_url
 from rosco.errors import UserError
-from rosco.launch.config import LaunchFileError, embedded_sets, load_launch_set
+from rosco.launch.config import LaunchFileError, embedded_sets, load_launch_set, real_time_factor
 from rosco.launch.runner import STATUS_PERIOD_S, Launcher
 from rosco.launch.status import StatusListener
 
@@ -33,6 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="validate the launch file and exit without starting anything")
     launch.add_argument("--lcm-url", help="LCM URL for the whole set (overrides $LCM_DEFAULT_URL "
                                           "and the file's lcm_url)")
+    launch.add_argument("--rtf", type=real_time_factor, metavar="X|max",
+                        help="the simulator's speed: X times real time, or 'max' as fast as it can "
+                             "(sets $ROSCO_RTF for the set; default: $ROSCO_RTF, else 1)")
     launch.add_argument("--log-dir", type=Path, help="folder for the per-process logs (default: "
                                                      "$ROSCO_HOME/logs/<set>-<YYYYmmdd-HHMMSS>)")
     launch.set_defaults(func=run_launch)
@@ -56,6 +60,8 @@ def run_launch(args: argparse.Namespace) -> int:
         print(f"ok: {len(launch_set.processes)} processes in launch set '{launch_set.name}' "
               f"({launch_set.source})")
         return 0
+    if args.rtf:
+        os.environ["ROSCO_RTF"] = args.rtf   # the children inherit it
     return Launcher(launch_set, lcm_url=args.lcm_url, log_dir=args.log_dir).run()
 
 

@@ -7,6 +7,8 @@ bounded, duplicate keys refused) and validated by the LaunchFile model through r
 """
 from __future__ import annotations
 
+import argparse
+
 import importlib.util
 import os
 import re
@@ -308,3 +310,15 @@ class LaunchFile(StrictModel):
                                  "processes", index, "name")
             first[process.name] = line_of(process)
         return self
+
+
+def real_time_factor(text: str) -> str:
+    """'max' or a number > 0, as sim_bridge takes it from $ROSCO_RTF."""
+    if text != "max":
+        try:
+            ok = float(text) > 0
+        except ValueError:
+            ok = False
+        if not ok:
+            raise argparse.ArgumentTypeError(f"takes a number > 0 or 'max', not {text!r}")
+    return text

@@ -10,7 +10,7 @@ shutdown_timeout: 5
 processes:
   - name: sim_bridge
     module: sim_bridge
-    args: ["--rtf", "1.0"]
+    # Its speed comes from $ROSCO_RTF (`rosco launch default --rtf max`), else 1x real time.
     required: true
   - name: robot_state
     module: services.robot_state

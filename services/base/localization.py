@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,6 +35,12 @@ SEARCH_STEP_RAD = math.radians(2.0)
 SEARCH_CANDIDATES_PER_YAW = 3
 SEARCH_REFINED = 8
 ODOM_HISTORY_S = 5.0
+# A base at rest: after SETTLE_SCANS matched scans with odometry within these of where it
+# stopped, the smoothed correction has settled (0.5^10), and the estimate holds without
+# matching until odometry moves or a new initial pose comes, as AMCL holds between its
+# update_min_d / update_min_a.
+STILL_M, STILL_RAD = 1e-3, math.radians(0.1)
+SETTLE_SCANS = 10
 
 
 @dataclass
@@ -217,7 +223,22 @@ class Localizer:
         self._map_to_odom: np.ndarray | None = None
         self._search: tuple[float, float] | None = None   # window (m, rad) for the next scan
         self._poor = 0
+        self._rest: tuple[np.ndarray, int] | None = None    # odometry where the base stopped, scans since
         self.estimate: Estimate | None = None
+
+    def _holds(self, odom: np.ndarray, search: tuple[float, float] | None) -> bool:
+        """At rest and settled: no match needed for this scan."""
+        with self._lock:
+            rest = self._rest
+        return (search is None and rest is not None and rest[1] >= SETTLE_SCANS and self.estimate is not None
+                and not self.estimate.lost and _within(odom, rest[0]))
+
+    def _note_rest(self, odom: np.ndarray) -> None:
+        """(lock held) Counts matched scans taken where odometry stopped."""
+        if self._rest is not None and _within(odom, self._rest[0]):
+            self._rest = (self._rest[0], self._rest[1] + 1)
+        else:
+            self._rest = (odom, 0)
 
     def set_pose(self, pose: np.ndarray, stamp: float, sigma_xy: float, sigma_yaw: float) -> bool:
         """The base is at `pose` (map) at `stamp`, give or take the sigmas: search around it next."""
@@ -235,7 +256,7 @@ class Localizer:
         with self._lock:
             self._map_to_odom = np.asarray(correction, float)
             self._search = (min(max(3 * sigma_xy, 0.08), 0.5), min(max(3 * sigma_yaw, 0.05), 0.6))
-            self._poor = 0
+            self._poor, self._rest = 0, None
 
     @property
     def map_to_odom(self) -> np.ndarray | None:
@@ -258,6 +279,9 @@ class Localizer:
         if odom is None or correction is None or len(points) < 20:
             return None
         predicted = geometry.compose(correction, odom)
+        if self._holds(odom, search):
+            self.estimate = replace(self.estimate, pose=predicted, stamp=stamp)
+            return self.estimate
         if search is not None:
             match = self.matcher.search(points, predicted, *search)
         else:
@@ -276,8 +300,9 @@ class Localizer:
                     measured[2] = geometry.wrap(measured[2])
                 self._map_to_odom = measured
                 self._search, self._poor = None, 0
+                self._note_rest(odom)
             else:
-                self._poor += 1
+                self._poor, self._rest = self._poor + 1, None
                 if self._poor >= 10 and self._search is None:
                     self._search = (0.3, 0.3)      # lost the basin: look around once
             lost = self._poor >= 20
@@ -287,3 +312,7 @@ class Localizer:
         sigma_xy = (match.rms_m if math.isfinite(match.rms_m) else OUTLIER_M) / math.sqrt(inliers) * 3
         self.estimate = Estimate(pose, stamp, match.inlier_fraction, sigma_xy, sigma_xy / 2.0, lost)
         return self.estimate
+
+
+def _within(odom: np.ndarray, rest: np.ndarray) -> bool:
+    return bool(np.hypot(*(odom[:2] - rest[:2])) <= STILL_M and abs(geometry.wrap(odom[2] - rest[2])) <= STILL_RAD)

@@ -32,7 +32,8 @@ from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import NAVIGATE, NAVIGATE_REFINED
 from rosco.clock import Clock
-from rosco.frames import TF_CHANNEL, FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
+from rosco.frames import (TF_CHANNEL, ChangedEdges, FrameError, Transform, TransformBuffer, publish_transforms,
+                          transform_msg)
 from rosco.process import ProcessContext
 from services.base import INITIAL_POSE_CHANNEL, POSE_CHANNEL, geometry
 from services.base.localization import Estimate, Localizer, OdometryHistory, scan_points
@@ -212,13 +213,18 @@ class BaseService:
         rate = self.ctx.clock.rate(TF_HZ)
         self.log.info("base service up: map %d x %d cells of %g m", self.grid.shape[1], self.grid.shape[0],
                       self.grid.resolution)
+        changes = ChangedEdges(1)       # map -> odom holds still while the base does: sent when it moves
         while rate.sleep(self.ctx.stop):
             correction = self.localizer.map_to_odom
             if correction is not None:
-                utime = self.ctx.clock.now_utime()
+                now = self.ctx.clock.now()
                 transform = geometry.to_transform(correction)
-                self.frames.add("map", "odom", utime / 1e6, transform)
-                publish_transforms(self.ctx.bus, [transform_msg("map", "odom", utime, transform)])
+                self.frames.add("map", "odom", now, transform)
+                sent = changes.select(now, transform.translation[None], transform.quat[None])
+                if sent:
+                    publish_transforms(self.ctx.bus, [
+                        transform_msg("map", "odom", round(t * 1e6), Transform.from_xyz_quat(xyz, quat))
+                        for _, t, xyz, quat in sent])
         for server in self.servers:
             server.close()
         worker.join(timeout=2.0)

@@ -8,10 +8,11 @@ at the capture time it places what was seen in the fixed frame (odom), so a tag 
 stays where it was when the head or the base turns away. Named frames are published as static
 edges and re-published every second, so late listeners get them and they never go stale.
 
-A low-rate loop (--tag-hz, sim time) looks for tags on its own, so tag and task frames appear
-without anyone asking; `perception/detect_tags` looks now, with the high-resolution camera too
-when tags are small. Task frames (`task_<deployment>`) hang from their tag's frame and follow the
-home's deployment store, re-read every second.
+Perception looks only when asked (a render costs the simulator ~0.1 s, a real camera driver
+its bandwidth): `perception/detect_tags` looks now, with the high-resolution camera too when
+tags are small; and while a watch on `perception/watch_tags` is alive (someone needs live tag
+frames), it looks at its declared rate, --tag-hz of sim time. Task frames (`task_<deployment>`)
+hang from their tag's frame and follow the home's deployment store, re-read when it changed.
 """
 from __future__ import annotations
 
@@ -38,11 +39,12 @@ from lcmtypes import (
     snapshot_result_t,
     tag_detection_t,
     tag_detections_t,
+    watch_tags_t,
 )
 from pr2_description import BASE_FRAME, HEAD_CAMERA_FRAME
 from rosco.actions import ActionClient, ActionServer, GoalStatus, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
-from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, SNAPSHOT
+from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, SNAPSHOT, WATCH_TAGS_CHANNEL
 from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
@@ -54,7 +56,8 @@ from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, r
 
 TAGS_CHANNEL = "perception/tags"
 DEFAULT_FIXED_FRAME = "odom"
-DEFAULT_TAG_HZ = 1.0
+DEFAULT_TAG_HZ = 1.0            # looks per sim second while a watch is alive
+MAX_WATCH_S = 3600.0
 REPUBLISH_HZ = 1.0
 CAPTURE_TIMEOUT_S = 15.0        # a 1280x960 render takes ~0.4 s; a busy bridge, more
 SNAPSHOT_LOST_TIMEOUT_S = 5.0
@@ -195,8 +198,48 @@ class NamedFrames:
                                       for child, parent, t in edges])
 
 
+class Watches:
+    """Who needs live tags, until when (sim time): perception looks only while one is alive."""
+
+    def __init__(self, clock: Clock, log) -> None:
+        self.clock = clock
+        self._until: dict[str, tuple[float, frozenset[int]]] = {}
+        self._changed = threading.Condition()
+        self._warn = RateLimitedWarning(log, period_s=30.0)
+
+    def on_watch(self, msg: watch_tags_t) -> None:
+        if not (math.isfinite(msg.duration_s) and 0 <= msg.duration_s <= MAX_WATCH_S) or not msg.requester \
+                or len(msg.ids) != msg.n:
+            self._warn.warn("bad-watch", f"ignored a watch_tags from {msg.requester!r}: give a requester, n ids "
+                                         f"and duration_s in 0..{MAX_WATCH_S:g} s")
+            return
+        with self._changed:
+            if msg.duration_s == 0:
+                self._until.pop(msg.requester, None)
+            else:
+                self._until[msg.requester] = (self.clock.now() + msg.duration_s, frozenset(msg.ids))
+            self._changed.notify_all()
+
+    def wanted(self) -> frozenset[int] | None:
+        """The ids the live watches ask for (empty: every tag); None when no watch is alive."""
+        now = self.clock.now()
+        with self._changed:
+            self._until = {who: (until, ids) for who, (until, ids) in self._until.items() if until > now}
+            if not self._until:
+                return None
+            asked = [ids for _, ids in self._until.values()]
+            return frozenset() if any(not ids for ids in asked) else frozenset().union(*asked)
+
+    def wait(self, stop: threading.Event, timeout_wall_s: float) -> None:
+        """Until a watch message arrives, `stop` is set, or the timeout (wall seconds: this only
+        bounds how soon a stop is seen; no work is done while nothing is watched)."""
+        with self._changed:
+            if not stop.is_set():
+                self._changed.wait(timeout_wall_s)
+
+
 class Perception:
-    """The actions, the tag loop and the task frames of one perception process."""
+    """The actions, the watched-tag loop and the task frames of one perception process."""
 
     def __init__(self, ctx: ProcessContext, home: str, fixed_frame: str, tag_size_m: float) -> None:
         self.ctx, self.fixed_frame = ctx, fixed_frame
@@ -207,6 +250,9 @@ class Perception:
         self.faces = FaceDetector()
         self.store = DeploymentStore(home)
         self.known_tags: set[int] = set()
+        self.watches = Watches(ctx.clock, ctx.log)
+        ctx.bus.subscribe(WATCH_TAGS_CHANNEL, watch_tags_t, self.watches.on_watch)
+        self._store_seen: tuple | None = None      # the store's signature and the tags, at the last update
         self._warn = RateLimitedWarning(ctx.log, period_s=30.0)
         self._servers = [
             ActionServer(ctx.bus, ctx.clock, DETECT_TAGS, self._execute_detect_tags,
@@ -292,14 +338,20 @@ class Perception:
         result.detections, result.missing, result.n_missing = msg, missing, len(missing)
         return result
 
-    def tag_loop(self, hz: float) -> None:
-        """Looks for tags at `hz` (sim time) until the process stops."""
-        rate = self.ctx.clock.rate(hz)
-        while rate.sleep(self.ctx.stop):
+    def watch_loop(self, hz: float) -> None:
+        """While a watch is alive, looks for tags at `hz` (sim time); else waits for one."""
+        period = 1.0 / hz
+        while not self.ctx.stop.is_set():
+            wanted = self.watches.wanted()
+            if wanted is None:
+                self.watches.wait(self.ctx.stop, timeout_wall_s=1.0)
+                continue
+            started = self.ctx.clock.now()
             try:
-                self.look_for_tags()
+                self.look_for_tags(wanted=wanted)
             except CaptureError as err:
-                self._warn.warn("tag-loop", f"tag loop: no image ({err})")
+                self._warn.warn("watch", f"watching tags: no image ({err})")
+            self.ctx.clock.sleep(max(0.0, started + period - self.ctx.clock.now()), self.ctx.stop)
 
     # -- faces ---------------------------------------------------------------------------
     def _validate_detect_face(self, goal: detect_face_goal_t) -> str | None:
@@ -407,7 +459,10 @@ class Perception:
     # -- task frames ---------------------------------------------------------------------
     def update_task_frames(self) -> None:
         """Task frames of the deployments whose tag was seen, as the store has them now
-        (published by the next publish_all)."""
+        (published by the next publish_all); the store is read again only when it changed."""
+        seen = (self.store.signature(), frozenset(self.known_tags))
+        if seen == self._store_seen:
+            return
         try:
             deployments = self.store.list()
         except DeploymentError as err:
@@ -420,6 +475,7 @@ class Perception:
                 self.frames.drop(child)
         for parent, child, offset in edges:
             self.frames.set(child, parent, offset, publish=False)
+        self._store_seen = seen
 
 
 def _timeout_problem(timeout_s: float) -> str | None:
@@ -435,7 +491,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fixed-frame", default=DEFAULT_FIXED_FRAME,
                         help="the frame tag and face frames hang from (default: odom)")
     parser.add_argument("--tag-hz", type=float, default=DEFAULT_TAG_HZ,
-                        help="look for tags this often, sim time (0: only on request; default 1)")
+                        help="while someone watches tags (perception/watch_tags), look this often, sim time "
+                             "(0: only for detect_tags goals; default 1)")
     parser.add_argument("--tag-size", type=float, default=DEFAULT_TAG_SIZE_M,
                         help="side of the tags' black square in metres (default 0.10)")
     args = parser.parse_args(argv)
@@ -450,9 +507,10 @@ def main(argv: list[str] | None = None) -> int:
     perception = Perception(ctx, args.home, args.fixed_frame, args.tag_size)
     ctx.bus.start()
     if args.tag_hz > 0:
-        threading.Thread(target=perception.tag_loop, args=(args.tag_hz,), name="tag-loop", daemon=True).start()
-    ctx.log.info("perception on %s: tags in %s every %s, deployments of home '%s'", ctx.bus.url,
-                 args.fixed_frame, f"{1 / args.tag_hz:g} s" if args.tag_hz > 0 else "request", args.home)
+        threading.Thread(target=perception.watch_loop, args=(args.tag_hz,), name="watch-tags", daemon=True).start()
+    ctx.log.info("perception on %s: tags in %s on request%s, deployments of home '%s'", ctx.bus.url,
+                 args.fixed_frame, f" and every {1 / args.tag_hz:g} s while watched" if args.tag_hz > 0 else "",
+                 args.home)
     rate = ctx.clock.rate(REPUBLISH_HZ)
     try:
         while rate.sleep(ctx.stop):

@@ -6,16 +6,21 @@ rate-limited warning that names the channel; the process keeps running.
 """
 from __future__ import annotations
 
+import collections
 import logging
 import os
 import queue
 import re
+import select
 import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
+from urllib.parse import urlsplit
 
 import lcm
+
+from rosco.channels import port_offset
 
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 # Images are compressed but still span many datagrams; a large kernel receive
@@ -70,6 +75,7 @@ class Subscription:
     dropped: int = 0
     received: int = 0
     _lcm_sub: Any = field(default=None, repr=False)
+    _lc: Any = field(default=None, repr=False)
 
 
 class Bus:
@@ -79,7 +85,10 @@ class Bus:
         self.name = name
         self.url = lcm_url(url)
         self.log = logging.getLogger(f"rosco.{name}")
-        self._lc = lcm.LCM(_with_receive_buffer(self.url))
+        self._lcs: dict[int, lcm.LCM] = {}       # port offset -> connection, opened on first use
+        self._lcs_lock = threading.Lock()
+        self._listeners: collections.Counter[int] = collections.Counter()  # subscriptions per port
+        self._lc_for_channel("")                   # the base port: clock, actions, statuses
         self._warn = RateLimitedWarning(self.log)
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
@@ -87,11 +96,23 @@ class Bus:
         self._changes: queue.Queue[tuple[Callable[[], None], threading.Event]] = queue.Queue()
         self._changes_lock = threading.Lock()
 
+    def _lc_for_channel(self, channel: str) -> lcm.LCM:
+        """The connection of the channel's port; a stream's port is opened only once this
+        process publishes or subscribes there, so the others never receive its datagrams."""
+        offset = port_offset(channel)
+        lc = self._lcs.get(offset)
+        if lc is None:
+            with self._lcs_lock:
+                lc = self._lcs.get(offset)
+                if lc is None:
+                    lc = self._lcs[offset] = lcm.LCM(_with_receive_buffer(stream_url(self.url, offset)))
+        return lc
+
     def publish(self, channel: str, msg: LcmMessage) -> None:
-        self._lc.publish(channel, msg.encode())
+        self._lc_for_channel(channel).publish(channel, msg.encode())
 
     def publish_raw(self, channel: str, data: bytes) -> None:
-        self._lc.publish(channel, data)
+        self._lc_for_channel(channel).publish(channel, data)
 
     def subscribe(self, channel: str, msg_type: type, handler: Callable[[Any], None],
                   queue_capacity: int | None = None) -> Subscription:
@@ -113,7 +134,8 @@ class Bus:
                 self.log.exception("handler for channel '%s' failed", chan)
 
         def add() -> None:
-            sub._lcm_sub = self._lc.subscribe(_exact(channel), on_message)
+            sub._lc = self._listen(channel)
+            sub._lcm_sub = sub._lc.subscribe(_exact(channel), on_message)
             if queue_capacity is not None:
                 sub._lcm_sub.set_queue_capacity(queue_capacity)
 
@@ -126,7 +148,8 @@ class Bus:
         sub = Subscription(channel, bytes, lambda _data: None)
 
         def add() -> None:
-            sub._lcm_sub = self._lc.subscribe(_exact(channel), handler)
+            sub._lc = self._listen(channel)
+            sub._lcm_sub = sub._lc.subscribe(_exact(channel), handler)
 
         self._on_handler_thread(add)
         return sub
@@ -134,7 +157,23 @@ class Bus:
     def unsubscribe(self, sub: Subscription) -> None:
         if sub in self._subs:
             self._subs.remove(sub)
-        self._on_handler_thread(lambda: self._lc.unsubscribe(sub._lcm_sub))
+
+        def remove() -> None:
+            sub._lc.unsubscribe(sub._lcm_sub)
+            offset = port_offset(sub.channel)
+            self._listeners[offset] -= 1
+            if offset and not self._listeners[offset]:
+                # LCM keeps reading a port it once listened on: dropping its last
+                # reference (lcm_destroy) is the only way to stop that.
+                with self._lcs_lock:
+                    self._lcs.pop(offset, None)
+            sub._lc = sub._lcm_sub = None
+
+        self._on_handler_thread(remove)
+
+    def _listen(self, channel: str) -> lcm.LCM:
+        self._listeners[port_offset(channel)] += 1
+        return self._lc_for_channel(channel)
 
     def _on_handler_thread(self, change: Callable[[], None]) -> None:
         """Runs a change of the subscriptions where no dispatch can be under way.
@@ -179,12 +218,22 @@ class Bus:
     def _spin(self) -> None:
         while not self._stop.is_set():
             try:
-                self._lc.handle_timeout(DISPATCH_TIMEOUT_MS)
+                self._dispatch()
             except Exception:
                 self.log.exception("LCM dispatch failed")
             self._run_changes()
         self._thread = None
         self._run_changes()
+
+    def _dispatch(self) -> None:
+        """Handles what arrived on any open port, waiting at most DISPATCH_TIMEOUT_MS."""
+        lcs = list(self._lcs.values())
+        if len(lcs) == 1:
+            lcs[0].handle_timeout(DISPATCH_TIMEOUT_MS)
+            return
+        ready, _, _ = select.select(lcs, [], [], DISPATCH_TIMEOUT_MS / 1e3)
+        for lc in ready:
+            lc.handle_timeout(0)
 
     def _run_changes(self) -> None:
         while not self._changes.empty():     # checked first: this runs after every message
@@ -207,6 +256,15 @@ class Bus:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def stream_url(url: str, offset: int) -> str:
+    """The URL of a port offset: udpm's port plus the offset; other providers are one bus."""
+    if offset == 0 or not url.startswith("udpm://"):
+        return url
+    parts = urlsplit(url)
+    port = (parts.port or 7667) + offset
+    return parts._replace(netloc=f"{parts.hostname}:{port}").geturl()
 
 
 def _with_receive_buffer(url: str) -> str:

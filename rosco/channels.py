@@ -6,6 +6,7 @@ adds it here.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import lcmtypes
@@ -21,6 +22,7 @@ class Channel:
     rate_hz: float | None  # None: on event
     subscribers: tuple[str, ...] = ()
     description: str = ""
+    port: int = 0  # offset from the bus URL's udpm port: a stream of its own (see STREAM_PORTS)
 
     @property
     def type_name(self) -> str:
@@ -156,21 +158,30 @@ ACCEL_HZ = 100.0
 GRIPPER_STATE_HZ = 50.0
 GROUND_TRUTH_HZ = 10.0
 
+# udpm hands every datagram of a port to every process listening on that port, and the
+# receiver drops what it did not subscribe to only after the kernel copied it and LCM's
+# thread read it. The high-rate sensor streams, that most processes never read, therefore
+# travel on ports of their own (the bus URL's port plus the offset): a process opens a
+# stream's port only once it publishes or subscribes there. Everything else shares port 0.
+STREAM_PORTS = {"joint_states": 1, "gripper": 2, "base sensors": 3, "ground truth": 4, "camera streams": 5}
+
 TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
             "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
             ("arm", "robot_state", "base"),
-            "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps"),
+            "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps",
+            STREAM_PORTS["joint_states"]),
     Channel("base/odom", lcmtypes.odometry_t, "sim_bridge", ODOM_HZ, ("base", "robot_state"),
-            "wheel odometry (drifts), odom -> base_footprint"),
+            "wheel odometry (drifts), odom -> base_footprint", STREAM_PORTS["base sensors"]),
     Channel("base/scan", lcmtypes.laser_scan_t, "sim_bridge", LASER_HZ, ("base",),
-            "base laser: 640 beams over +-2.2689 rad, 0.08-10 m"),
+            "base laser: 640 beams over +-2.2689 rad, 0.08-10 m", STREAM_PORTS["base sensors"]),
     Channel("camera/head_rgb", lcmtypes.compressed_image_t, "sim_bridge", None, ("perception",),
-            "head RGB stream (JPEG), at --stream-hz (off by default)"),
+            "head RGB stream (JPEG), at --stream-hz (off by default)", STREAM_PORTS["camera streams"]),
     Channel("camera/head_depth", lcmtypes.compressed_image_t, "sim_bridge", None, ("perception",),
-            "head depth stream (16-bit PNG, mm), at --stream-hz (off by default)"),
-    *(Channel(f"gripper/{side}/{part}", msg_type, "sim_bridge", hz, ("gripper",), f"{side} {what}")
+            "head depth stream (16-bit PNG, mm), at --stream-hz (off by default)", STREAM_PORTS["camera streams"]),
+    *(Channel(f"gripper/{side}/{part}", msg_type, "sim_bridge", hz, ("gripper",), f"{side} {what}",
+              STREAM_PORTS["gripper"])
       for side in ("left", "right")
       for part, msg_type, hz, what in (
           ("tactile", lcmtypes.tactile_t, TACTILE_HZ, "fingertip pressure arrays, 2 x 22 cells"),
@@ -189,7 +200,8 @@ TOPICS: tuple[Channel, ...] = (
             "engaged: every joint holds and the base stops until released"),
     Channel("sim/ground_truth", lcmtypes.ground_truth_t, "sim_bridge", GROUND_TRUTH_HZ,
             ("tests", "experiments"),
-            "EVALUATION ONLY: true robot pose and mechanism states; no service may read it"),
+            "EVALUATION ONLY: true robot pose and mechanism states; no service may read it",
+            STREAM_PORTS["ground truth"]),
     Channel("process_status", lcmtypes.process_status_t, "launcher", 1.0, ("rosco ps",),
             "table of the launched processes"),
     Channel("bench/ping", lcmtypes.ping_goal_t, "rosco bench", None, ("rosco bench",),
@@ -215,9 +227,11 @@ GRIPPER_TOPICS: tuple[Channel, ...] = (
     Channel("gripper/events", lcmtypes.gripper_event_t, "gripper", None, ("executive", "lcm-spy"),
             "contact, bump and slip events of both grippers at the service's thresholds"),
     Channel("gripper/left/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
-            "left gripper: fingertip force above baseline, high-passed acceleration, slip, holding"),
+            "left gripper: fingertip force above baseline, high-passed acceleration, slip, holding",
+            STREAM_PORTS["gripper"]),
     Channel("gripper/right/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
-            "right gripper: fingertip force above baseline, high-passed acceleration, slip, holding"),
+            "right gripper: fingertip force above baseline, high-passed acceleration, slip, holding",
+            STREAM_PORTS["gripper"]),
 )
 # --- services/base topics ---
 BASE_TOPICS: tuple[Channel, ...] = (
@@ -247,6 +261,21 @@ def all_channels() -> list[Channel]:
 
 def by_name() -> dict[str, Channel]:
     return {c.name: c for c in all_channels()}
+
+
+@functools.cache
+def _ports() -> dict[str, int]:
+    return {c.name: c.port for c in all_channels() if c.port}
+
+
+def port_offset(channel: str) -> int:
+    """Which port a channel travels on: 0, or its stream's offset (STREAM_PORTS)."""
+    return _ports().get(channel, 0)
+
+
+def ports_in_use() -> list[int]:
+    """Every port offset a channel travels on, 0 first: what a recorder of everything opens."""
+    return [0, *sorted(set(STREAM_PORTS.values()))]
 
 
 def subscribed_by(process: str) -> list[Channel]:

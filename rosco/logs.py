@@ -1,15 +1,19 @@
 """`rosco log record|play|show`: LCM logs of our bus, recorded, replayed and read.
 
 record and play run the lcm wheel's lcm-logger and lcm-logplayer on the bus URL
-every process uses; show decodes events with the channel registry (then by
-fingerprint), so a log can be read without Java or lcm-spy. Channel regexes
-match whole channel names in all three.
+every process uses, one per port (the sensor streams travel on ports of their own,
+rosco.channels.STREAM_PORTS): record merges what the loggers wrote into one log by
+time, play starts one player per port that the log has channels of. show decodes
+events with the channel registry (then by fingerprint), so a log can be read without
+Java or lcm-spy. Channel regexes match whole channel names in all three.
 """
 from __future__ import annotations
 
 import argparse
+import heapq
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -22,8 +26,8 @@ from typing import Any, Iterator
 import lcm
 
 import lcmtypes
-from rosco.bus import lcm_url
-from rosco.channels import by_name, types_by_fingerprint
+from rosco.bus import lcm_url, stream_url
+from rosco.channels import by_name, port_offset, ports_in_use, types_by_fingerprint
 from rosco.errors import UserError
 from rosco.paths import lcm_tool
 
@@ -76,14 +80,48 @@ def record(args: argparse.Namespace) -> int:
     if not path.parent.is_dir():
         raise UserError(f"cannot record to {path}: directory {path.parent} does not exist")
     url = lcm_url()
-    cmd = [str(lcm_tool("lcm-logger")), f"--lcm-url={url}"]
+    options = []
     if args.channels:
         _channel_pattern(args.channels)  # a bad regex fails here, not inside lcm-logger
-        cmd.append(f"--channel=(?:{args.channels})")  # lcm-logger anchors it as ^...$
-    if args.force:
-        cmd.append("--force")
+        options.append(f"--channel=(?:{args.channels})")  # lcm-logger anchors it as ^...$
+    parts = {offset: _part_path(path, offset) for offset in ports_in_use() if offset}
+    commands = [[str(lcm_tool("lcm-logger")), f"--lcm-url={url}", *options, *(["--force"] if args.force else []),
+                 str(path)]]
+    commands += [[str(lcm_tool("lcm-logger")), f"--lcm-url={stream_url(url, offset)}", *options, "--force",
+                  str(part)] for offset, part in parts.items()]
     print(f"recording {url} to {path}; Ctrl-C to stop", file=sys.stderr)
-    return _run_until_signal([*cmd, str(path)])
+    try:
+        return _run_until_signal(commands)
+    finally:
+        _merge_parts(path, list(parts.values()))
+
+
+def _part_path(path: Path, offset: int) -> Path:
+    return path.with_name(f".{path.name}.port{offset}")
+
+
+def _merge_parts(path: Path, parts: list[Path]) -> None:
+    """Folds the stream ports' logs into the main one, by time; written aside and renamed,
+    so a crash leaves the old main log whole."""
+    parts = [part for part in parts if part.exists()]
+    if any(part.stat().st_size for part in parts) and path.exists():
+        merged = path.with_name(f".{path.name}.merging")
+        sources = [lcm.EventLog(str(p), "r") for p in [path, *parts]]
+        out = lcm.EventLog(str(merged), "w", overwrite=True)
+        try:
+            # Generators, not the logs: heapq.merge iterates its last source anew, and
+            # EventLog.__iter__ seeks back to the start.
+            for event in heapq.merge(*((e for e in source) for source in sources), key=lambda e: e.timestamp):
+                out.write_event(event.timestamp, event.channel, event.data)
+        finally:
+            out.close()
+            for source in sources:
+                source.close()
+        with merged.open("rb+") as f:
+            os.fsync(f.fileno())
+        merged.replace(path)
+    for part in parts:
+        part.unlink()
 
 
 def play_log(args: argparse.Namespace) -> int:
@@ -94,11 +132,19 @@ def play_log(args: argparse.Namespace) -> int:
     if path.stat().st_size == 0:
         print(f"{path} has no events", file=sys.stderr)
         return 0
-    cmd = [str(lcm_tool("lcm-logplayer")), f"--lcm-url={lcm_url()}", f"--speed={args.speed}"]
-    if args.channels:
-        _channel_pattern(args.channels)
-        cmd.append(f"--regexp=^(?:{args.channels})$")
-    return _run_until_signal([*cmd, str(path)])
+    wanted = _channel_pattern(args.channels) if args.channels else None
+    by_port: dict[int, list[str]] = {}
+    for channel in sorted({event.channel for event in _read_events(path)}):
+        if wanted is None or wanted.fullmatch(channel):
+            by_port.setdefault(port_offset(channel), []).append(channel)
+    if not by_port:
+        print(f"{path} has no events on channels matching {args.channels!r}", file=sys.stderr)
+        return 0
+    url = lcm_url()
+    return _run_until_signal([
+        [str(lcm_tool("lcm-logplayer")), f"--lcm-url={stream_url(url, offset)}", f"--speed={args.speed}",
+         f"--regexp=^(?:{'|'.join(re.escape(c) for c in channels)})$", str(path)]
+        for offset, channels in sorted(by_port.items())])
 
 
 def show_log(args: argparse.Namespace) -> int:
@@ -256,8 +302,8 @@ def _channel_pattern(regex: str) -> re.Pattern:
         raise UserError(f"channel regex {regex!r} is not valid: {err}") from None
 
 
-def _run_until_signal(cmd: list[str]) -> int:
-    """Runs an lcm tool in our process group; SIGINT/SIGTERM are passed on so it closes its file.
+def _run_until_signal(commands: list[list[str]]) -> int:
+    """Runs lcm tools in our process group; SIGINT/SIGTERM are passed on so they close their files.
 
     Stopping by signal is the normal end of a recording, so it exits 0. A Ctrl-C reaches the
     whole group, the tool included, so the signal is passed on only if the tool is still running
@@ -265,11 +311,12 @@ def _run_until_signal(cmd: list[str]) -> int:
     down killed it with SIGPIPE (regression test in tests/test_logs.py).
     """
     stop_requested = False
-    child: subprocess.Popen | None = None
+    children: list[subprocess.Popen] = []
 
     def forward_if_still_running(signum: int) -> None:
-        if child is not None and child.poll() is None:
-            child.send_signal(signum)
+        for child in children:
+            if child.poll() is None:
+                child.send_signal(signum)
 
     def forward(signum: int, _frame: object) -> None:
         nonlocal stop_requested
@@ -280,19 +327,22 @@ def _run_until_signal(cmd: list[str]) -> int:
 
     previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        child = subprocess.Popen(cmd)
-        if stop_requested:  # a signal came before the child existed
-            child.terminate()
-        code = child.wait()
+        for cmd in commands:
+            children.append(subprocess.Popen(cmd))
+            if stop_requested:  # a signal came before this child existed
+                children[-1].terminate()
+        codes = [child.wait() for child in children]
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        if child is not None and child.poll() is None:
-            child.kill()
-            child.wait()
-    if stop_requested and code in (0, -signal.SIGINT, -signal.SIGTERM):
+        for child in children:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+    failed = [code for code in codes if not (code == 0 or stop_requested and code in (-signal.SIGINT, -signal.SIGTERM))]
+    if not failed:
         return 0
-    return code if code >= 0 else 128 - code
+    return failed[0] if failed[0] >= 0 else 128 - failed[0]
 
 
 def _event_text(event: dict) -> str:

@@ -29,7 +29,11 @@ class JointStates:
         self.effort: dict[str, float] = {}
         self.stamp = -1.0
         self._cond = threading.Condition()
-        bus.subscribe("joint_states", joint_state_t, self._on_states)
+        self._bus = bus
+        self._sub = bus.subscribe("joint_states", joint_state_t, self._on_states)
+
+    def close(self) -> None:
+        self._bus.unsubscribe(self._sub)
 
     def _on_states(self, msg: joint_state_t) -> None:
         with self._cond:
@@ -45,6 +49,16 @@ class JointStates:
 
     def positions(self, names: list[str]) -> list[float]:
         return [self.position[n] for n in names]
+
+
+def fresh_joint_positions(bus: Bus, clock: Clock, timeout_wall_s: float) -> dict[str, float] | None:
+    """One new joint-states message, for a process that needs the joints only now and then
+    (the base checks the arms before it drives): it listens at 100 Hz only for that moment."""
+    states = JointStates(bus, clock)
+    try:
+        return dict(states.position) if states.wait_for_first(timeout_wall_s) else None
+    finally:
+        states.close()
 
 
 class RunStop:

@@ -355,7 +355,7 @@ def test_a_goal_sent_as_the_set_comes_up_waits_for_the_first_scan_match():
     service = BaseService.__new__(BaseService)  # only what the check reads
     tucked = {**TUCK_PRESETS["l_arm_tucked"], **TUCK_PRESETS["r_arm_tucked"]}
     service.run_stop = SimpleNamespace(engaged=False)
-    service.joints = SimpleNamespace(wait_for_first=lambda timeout: True, position=tucked)
+    service.read_joints = lambda: tucked
     localizer = service.localizer = SimpleNamespace(estimate=None, pose_now=lambda: localizer.estimate)
     fix = threading.Timer(0.5, lambda: setattr(localizer, "estimate", SimpleNamespace(lost=False)))
     fix.start()

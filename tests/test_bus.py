@@ -85,3 +85,39 @@ def test_unsubscribe_from_another_thread_returns_once_it_took_effect():
         sender.publish("gone-marker", trigger_t())
         assert wait_for(lambda: marker, timeout=5.0)
         assert heard == []
+
+
+def test_a_sensor_stream_reaches_only_the_processes_that_listen_on_its_port():
+    """joint_states travels on a port of its own: a bus that never subscribed to it does not
+    open that port, so the kernel hands it none of those datagrams; the last unsubscribe
+    closes the port again."""
+    import lcm
+
+    from lcmtypes import joint_state_t
+    from rosco.bus import lcm_url
+    from rosco.channels import port_offset
+
+    offset = port_offset("joint_states")
+    assert offset and port_offset("clock") == 0
+    states = joint_state_t()
+    states.n, states.name, states.position, states.velocity, states.effort = 1, ["head_pan_joint"], [0.2], [0.0], [0.0]
+    everything_on_the_base_port: list[str] = []
+    base_port = lcm.LCM(lcm_url())
+    base_port.subscribe(".*", lambda channel, _data: everything_on_the_base_port.append(channel))
+    with Bus("publisher") as publisher, Bus("listener") as listener, Bus("bystander") as bystander:
+        heard: list[joint_state_t] = []
+        sub = listener.subscribe("joint_states", joint_state_t, heard.append)
+        bystander.subscribe("clock", trigger_t, lambda _msg: None)
+
+        def publish_and_poll() -> bool:
+            publisher.publish("joint_states", states)
+            publisher.publish("clock_check", states)
+            base_port.handle_timeout(20)
+            return bool(heard) and "clock_check" in everything_on_the_base_port
+
+        assert wait_for(publish_and_poll, 5)
+        assert list(heard[0].position) == [0.2]
+        assert "joint_states" not in everything_on_the_base_port
+        assert offset in listener._lcs and offset not in bystander._lcs
+        listener.unsubscribe(sub)
+        assert offset not in listener._lcs

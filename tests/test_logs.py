@@ -219,3 +219,38 @@ def test_a_stop_signal_to_the_recorder_alone_is_passed_on_and_the_log_is_kept(pr
     recorder.send_signal(signal.SIGTERM)      # to `rosco log record` only, not to lcm-logger
     assert recorder.wait(timeout=10) == 0, (tmp_path / "recorder.out").read_text()
     assert ("junk", JUNK) in logged(path)
+
+
+def test_a_log_holds_the_streams_of_every_port_and_play_sends_each_on_its_own(processes, tmp_path, lcm_url):
+    """Regression: joint_states and the other sensor streams travel on ports of their own
+    (rosco.channels.STREAM_PORTS); a logger of the bus URL alone missed them."""
+    from rosco.bus import Bus
+    from rosco.logs import _part_path
+
+    path = tmp_path / "streams.lcmlog"
+    with (tmp_path / "recorder.out").open("w") as output:
+        recorder = processes.python("-m", "rosco.cli", "log", "record", str(path), stdout=output, stderr=output)
+    states = lcmtypes.joint_state_t()
+    states.n, states.name, states.position, states.velocity, states.effort = 1, ["torso_lift_joint"], [0.1], [0.0], [0.0]
+    with Bus("test_logs", lcm_url) as bus:
+        def publish_both() -> None:
+            bus.publish_raw("junk", JUNK)
+            bus.publish("joint_states", states)
+
+        assert wait_for(lambda: publish_both() or (("junk", JUNK) in logged(path) and
+                                                   ("joint_states", states.encode()) in logged(_part_path(path, 1))),
+                        20, poll=0.2), (tmp_path / "recorder.out").read_text()
+        os.killpg(recorder.pid, signal.SIGINT)
+        assert recorder.wait(timeout=10) == 0, (tmp_path / "recorder.out").read_text()
+        events = list(lcm.EventLog(str(path), "r"))
+        assert {"junk", "joint_states"} <= {e.channel for e in events}
+        assert [e.timestamp for e in events] == sorted(e.timestamp for e in events), [(e.channel, e.timestamp) for e in events][:6]
+        assert not list(tmp_path.glob(".*port*")), "the ports' part logs are merged and removed"
+
+        heard_on_stream_port: list[bytes] = []
+        bus.subscribe_raw("joint_states", lambda _channel, data: heard_on_stream_port.append(data))
+        with Listener(lcm_url) as base_port:
+            done = rosco("log", "play", str(path), "--speed", "10")
+            assert done.returncode == 0, done.stderr
+            assert wait_for(lambda: heard_on_stream_port and ("junk", JUNK) in base_port.heard, 10)
+            assert "joint_states" not in {c for c, _ in base_port.heard}

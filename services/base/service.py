@@ -48,7 +48,7 @@ from services.base.motion import (
 )
 from services.base.obstacles import ObstacleLayer
 from services.base.planner import CIRCUMSCRIBED_RADIUS_M, FOOTPRINT_PADDING_M, Costmap, Plan
-from services.robot_io import JointStates, RunStop, arm_state
+from services.robot_io import RunStop, arm_state, fresh_joint_positions
 
 TF_HZ = 20.0
 LINKS_HZ = 5.0
@@ -85,6 +85,7 @@ ODOM_FRESH_S = 0.1
 ODOM_LOST_S = 2.0
 FRAME_WAIT_S = 1.0              # clock s a goal waits for a frame gone stale (a lagging publisher)
 FIRST_FIX_WAIT_S = 10.0         # a goal sent as the set comes up waits this long for the first scan match
+JOINTS_WAIT_S = 1.0             # wall time for one joint-states message as a goal starts
 SIDES = ("left", "right")
 
 
@@ -176,9 +177,10 @@ class BaseService:
         self.localizer.set_map_to_odom(start_pose, INITIAL_SIGMA_XY_M, INITIAL_SIGMA_YAW)
         self.obstacles = ObstacleLayer(grid)
         self.static_costmap = Costmap(grid)
-        self.joints = JointStates(bus, clock)
         self.run_stop = RunStop(bus, on_engage=self._halt)
         self.frames = GoalFrames(bus, clock)
+        # The arms matter only as a goal starts (tucked?): joint states at 100 Hz are heard then.
+        self.read_joints = lambda: fresh_joint_positions(bus, clock, JOINTS_WAIT_S)
         self._scan: laser_scan_t | None = None
         self._scan_ready = threading.Condition()
         self._points: tuple[float, np.ndarray] | None = None   # newest returns (base frame) and stamp
@@ -442,10 +444,11 @@ class BaseService:
     def _check_can_navigate(self) -> None:
         if self.run_stop.engaged:
             raise Stop("aborted", "the run-stop is engaged: release it first")
-        if not self.joints.wait_for_first(1.0):
+        joints = self.read_joints()
+        if joints is None:
             raise Stop("aborted", "no joint states from the robot, so the arms cannot be checked: "
                                   "is sim_bridge running?")
-        arms = {side: arm_state(self.joints.position, side) for side in SIDES}
+        arms = {side: arm_state(joints, side) for side in SIDES}
         if any(state != "tucked" for state in arms.values()):
             raise Stop("aborted", f"arms are not tucked (left: {arms['left']}, right: {arms['right']}): "
                                   "tuck them first")

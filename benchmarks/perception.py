@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import threading
 import time
@@ -221,7 +222,8 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
     views = n or DEFAULT_VIEWS
     rng = np.random.default_rng(0)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr))
-    with processes.private_set([["-m", "sim_bridge", "--rtf", "2"], ["-m", "services.robot_state"],
+    with processes.private_set([["-m", "sim_bridge", "--rtf", os.environ.get("ROSCO_RTF") or "max"],
+                                ["-m", "services.robot_state"],
                                 ["-m", "services.perception", "--tag-hz", "0"]]) as url:
         with Bus("bench-perception", url) as bus:
             clock = Clock(bus)
@@ -233,6 +235,7 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
             errors: dict[str, list[float]] = {}
             for distance in (1.0, 2.0):
                 for i in range(views):
+                    view_started = time.perf_counter()
                     tag_id = list(BENCH_TAGS)[i % len(BENCH_TAGS)]
                     truth = scene.tag(tag_id)
                     off = float(rng.uniform(*BENCH_TAGS[tag_id]))
@@ -253,8 +256,9 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
                     errors.setdefault(f"pos_{key}", []).append(
                         float(np.linalg.norm(seen.translation - true_in_base.translation)) * 1e3)
                     errors.setdefault(f"rot_{key}", []).append(rotation_error_deg(seen, true_in_base))
+                    errors.setdefault("view_wall_s", []).append(time.perf_counter() - view_started)
                     say(f"tag {tag_id} at {distance:g} m, {off:+.0f} deg: {errors[f'pos_{key}'][-1]:.1f} mm, "
-                        f"{errors[f'rot_{key}'][-1]:.2f} deg")
+                        f"{errors[f'rot_{key}'][-1]:.2f} deg ({errors['view_wall_s'][-1]:.1f} s wall)")
             face = true_face_xyz()
             for i in range(views):
                 distance = float(rng.uniform(1.2, 2.0))     # nearer, the base meets the person's feet
@@ -288,6 +292,7 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
         result[f"tag_missed_{key}"] = len(errors.get(f"missed_{key}", []))
     result.update({
         "detect_tags_ms_p50": _stat(errors.get("detect_tags_ms", []), digits=1),
+        "tag_view_wall_s_p50": _stat(errors.get("view_wall_s", []), digits=1),
         "face_pos_err_cm_p50": _stat(errors.get("face_cm", [])),
         "face_pos_err_cm_max": _stat(errors.get("face_cm", []), np.max),
         "face_missed": len(errors.get("face_missed", [])),

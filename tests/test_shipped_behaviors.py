@@ -94,8 +94,10 @@ def rosco_run(*args: str, env: dict[str, str] | None = None) -> subprocess.Compl
     """`rosco run ARGS`, failing after RUN_TIMEOUT_S. A set it launched is stopped first then:
     the launcher has a session of its own and would outlive a killed `rosco run`, loading the
     machine for every test after."""
+    # As fast as the set goes (issue 12: long runs at --rtf max); ROSCO_RTF=1 runs them at real time.
     proc = subprocess.Popen([sys.executable, "-m", "rosco.cli", "run", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=REPO, env={**os.environ, **(env or {})})
+                            stderr=subprocess.PIPE, text=True, cwd=REPO,
+                            env={"ROSCO_RTF": "max", **os.environ, **(env or {})})
     try:
         out, err = proc.communicate(timeout=RUN_TIMEOUT_S)
     except subprocess.TimeoutExpired:

@@ -22,7 +22,7 @@ x-rosco-service: &rosco-service
 services:
   sim_bridge:
     <<: *rosco-service
-    command: ["python", "-m", "sim_bridge", "--rtf", "1.0"]
+    command: ["python", "-m", "sim_bridge"]
     restart: "no"  # required: true; its exit stops the set
   robot_state:
     <<: *rosco-service

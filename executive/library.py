@@ -252,4 +252,4 @@ def _run(args: argparse.Namespace) -> int:
         path.unlink()
         raise UserError(f"library entry '{args.name}' is no longer valid:\n{err}") from None
     return run_behavior(argparse.Namespace(file=path, node=None, step=False, launch=None, deployment=None,
-                                           home="default"))
+                                           home="default", rtf=None))

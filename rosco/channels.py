@@ -169,8 +169,9 @@ TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
             "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
-            ("arm", "robot_state", "base"),
-            "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps",
+            ("arm", "robot_state"),
+            "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps "
+            "(the base listens only as a navigate goal starts: are the arms tucked?)",
             STREAM_PORTS["joint_states"]),
     Channel("base/odom", lcmtypes.odometry_t, "sim_bridge", ODOM_HZ, ("base", "robot_state"),
             "wheel odometry (drifts), odom -> base_footprint", STREAM_PORTS["base sensors"]),

@@ -9,7 +9,9 @@ One run, side by side on this machine:
   is judged by the ground truth: the switch flipped and the room's light changed with it.
 - idle_cpu_pct: per process and in total, the set launched at `--rtf 1`, nothing running;
   user + system CPU of the launcher's own children (psutil), in % of one core.
-- rss_mb_total: resident memory of those processes, summed, at the end of that window.
+- rss_mb_total: resident memory of those processes, summed, at the end of that window;
+  pss_mb_total: the same with each shared page (the libraries' code) divided among the
+  processes that map it, what the set really takes from the machine.
 
 Each set runs on its own LCM port ($LCM_DEFAULT_URL if set) with a throw-away ROSCo home.
 """
@@ -105,6 +107,7 @@ def _idle_cost(home: Path, quiet: bool) -> dict:
         rtf = _sim_rate(clock, IDLE_WINDOW_S)
         after, wall = _cpu_seconds(procs), time.monotonic() - wall0
         rss = {name: proc.memory_info().rss / 2**20 for name, proc in procs.items()}
+        pss = {name: proc.memory_full_info().pss / 2**20 for name, proc in procs.items()}
     cpu = {name: round(100.0 * (after[name] - before[name]) / wall, 1) for name in procs}
     if not quiet:
         print(f"idle at --rtf 1: set at {rtf:.2f}x, CPU {json.dumps(cpu)}, RSS {sum(rss.values()):.0f} MB",
@@ -112,7 +115,7 @@ def _idle_cost(home: Path, quiet: bool) -> dict:
     return {"idle_cpu_pct": {**cpu, "total": round(sum(cpu.values()), 1)},
             "idle_cpu_pct_others_total": round(sum(v for k, v in cpu.items() if k != BRIDGE), 1),
             "idle_set_rtf_at_1": round(rtf, 2), "rss_mb": {name: round(mb) for name, mb in rss.items()},
-            "rss_mb_total": round(sum(rss.values()))}
+            "rss_mb_total": round(sum(rss.values())), "pss_mb_total": round(sum(pss.values()))}
 
 
 def _lights(truth: list[ground_truth_t]) -> tuple[bool, bool]:

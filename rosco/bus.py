@@ -88,7 +88,7 @@ class Bus:
         self._lcs: dict[int, lcm.LCM] = {}       # port offset -> connection, opened on first use
         self._lcs_lock = threading.Lock()
         self._listeners: collections.Counter[int] = collections.Counter()  # subscriptions per port
-        self._lc_for_channel("")                   # the base port: clock, actions, statuses
+        self._lc_for_port(0)                       # the base port: clock, actions, statuses
         self._warn = RateLimitedWarning(self.log)
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
@@ -96,10 +96,9 @@ class Bus:
         self._changes: queue.Queue[tuple[Callable[[], None], threading.Event]] = queue.Queue()
         self._changes_lock = threading.Lock()
 
-    def _lc_for_channel(self, channel: str) -> lcm.LCM:
-        """The connection of the channel's port; a stream's port is opened only once this
-        process publishes or subscribes there, so the others never receive its datagrams."""
-        offset = port_offset(channel)
+    def _lc_for_port(self, offset: int) -> lcm.LCM:
+        """The connection of a port; a stream's port is opened only once this process
+        publishes or subscribes there, so the others never receive its datagrams."""
         lc = self._lcs.get(offset)
         if lc is None:
             with self._lcs_lock:
@@ -109,10 +108,10 @@ class Bus:
         return lc
 
     def publish(self, channel: str, msg: LcmMessage) -> None:
-        self._lc_for_channel(channel).publish(channel, msg.encode())
+        self._lc_for_port(port_offset(channel)).publish(channel, msg.encode())
 
     def publish_raw(self, channel: str, data: bytes) -> None:
-        self._lc_for_channel(channel).publish(channel, data)
+        self._lc_for_port(port_offset(channel)).publish(channel, data)
 
     def subscribe(self, channel: str, msg_type: type, handler: Callable[[Any], None],
                   queue_capacity: int | None = None) -> Subscription:
@@ -172,8 +171,9 @@ class Bus:
         self._on_handler_thread(remove)
 
     def _listen(self, channel: str) -> lcm.LCM:
-        self._listeners[port_offset(channel)] += 1
-        return self._lc_for_channel(channel)
+        offset = port_offset(channel)
+        self._listeners[offset] += 1
+        return self._lc_for_port(offset)
 
     def _on_handler_thread(self, change: Callable[[], None]) -> None:
         """Runs a change of the subscriptions where no dispatch can be under way.
@@ -263,7 +263,7 @@ def stream_url(url: str, offset: int) -> str:
     if offset == 0 or not url.startswith("udpm://"):
         return url
     parts = urlsplit(url)
-    port = (parts.port or 7667) + offset
+    port = (parts.port or urlsplit(DEFAULT_LCM_URL).port) + offset
     return parts._replace(netloc=f"{parts.hostname}:{port}").geturl()
 
 

@@ -163,7 +163,9 @@ GROUND_TRUTH_HZ = 10.0
 # thread read it. The high-rate sensor streams, that most processes never read, therefore
 # travel on ports of their own (the bus URL's port plus the offset): a process opens a
 # stream's port only once it publishes or subscribes there. Everything else shares port 0.
-STREAM_PORTS = {"joint_states": 1, "gripper": 2, "base sensors": 3, "ground truth": 4, "camera streams": 5}
+# The gripper's signals have a port apart from its sensors: it would hear its own otherwise.
+STREAM_PORTS = {"joint_states": 1, "gripper": 2, "base sensors": 3, "ground truth": 4, "camera streams": 5,
+                "gripper signals": 6}
 
 TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
@@ -229,10 +231,10 @@ GRIPPER_TOPICS: tuple[Channel, ...] = (
             "contact, bump and slip events of both grippers at the service's thresholds"),
     Channel("gripper/left/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
             "left gripper: fingertip force above baseline, high-passed acceleration, slip, holding",
-            STREAM_PORTS["gripper"]),
+            STREAM_PORTS["gripper signals"]),
     Channel("gripper/right/signals", lcmtypes.gripper_signals_t, "gripper", TACTILE_HZ, ("lcm-spy",),
             "right gripper: fingertip force above baseline, high-passed acceleration, slip, holding",
-            STREAM_PORTS["gripper"]),
+            STREAM_PORTS["gripper signals"]),
 )
 # --- services/base topics ---
 BASE_TOPICS: tuple[Channel, ...] = (

@@ -10,21 +10,29 @@ import struct
 import lcmtypes
 
 class accelerometer_t(object):
-    """ Gripper accelerometer in the palm frame, gravity included, m/s^2. """
+    """
+    Gripper accelerometer in the palm frame, gravity included, m/s^2.
+    Samples in batches, as the PR2's AccelerometerState carries them: header.utime is the newest
+    sample's time, the others came sample_period_s apart before it, oldest first.
+    """
 
-    __slots__ = ["header", "side", "linear_acceleration"]
+    __slots__ = ["header", "side", "sample_period_s", "n", "samples"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "double"]
+    __typenames__ = ["lcmtypes.header_t", "string", "double", "int32_t", "double"]
 
-    __dimensions__ = [None, None, [3]]
+    __dimensions__ = [None, None, None, None, ["n", 3]]
 
     def __init__(self):
         self.header = lcmtypes.header_t()
         """ LCM Type: lcmtypes.header_t """
         self.side = ""
         """ LCM Type: string """
-        self.linear_acceleration = [ 0.0 for dim0 in range(3) ]
-        """ LCM Type: double[3] """
+        self.sample_period_s = 0.0
+        """ LCM Type: double """
+        self.n = 0
+        """ LCM Type: int32_t """
+        self.samples = []
+        """ LCM Type: double[n][3] """
 
     def encode(self):
         buf = BytesIO()
@@ -39,7 +47,9 @@ class accelerometer_t(object):
         buf.write(struct.pack('>I', len(__side_encoded)+1))
         buf.write(__side_encoded)
         buf.write(b"\0")
-        buf.write(struct.pack('>3d', *self.linear_acceleration[:3]))
+        buf.write(struct.pack(">di", self.sample_period_s, self.n))
+        for i0 in range(self.n):
+            buf.write(struct.pack('>3d', *self.samples[i0][:3]))
 
     @staticmethod
     def decode(data: bytes):
@@ -57,14 +67,17 @@ class accelerometer_t(object):
         self.header = lcmtypes.header_t._decode_one(buf)
         __side_len = struct.unpack('>I', buf.read(4))[0]
         self.side = buf.read(__side_len)[:-1].decode('utf-8', 'replace')
-        self.linear_acceleration = struct.unpack('>3d', buf.read(24))
+        self.sample_period_s, self.n = struct.unpack(">di", buf.read(12))
+        self.samples = []
+        for i0 in range(self.n):
+            self.samples.append(struct.unpack('>3d', buf.read(24)))
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if accelerometer_t in parents: return 0
         newparents = parents + [accelerometer_t]
-        tmphash = (0x64ec0408de00fbb2+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0x97a3eba1d7e32cde+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

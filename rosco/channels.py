@@ -154,7 +154,8 @@ JOINT_STATES_HZ = 100.0
 ODOM_HZ = 50.0
 LASER_HZ = 20.0
 TACTILE_HZ = 25.0
-ACCEL_HZ = 100.0
+ACCEL_HZ = 100.0          # samples; they go out ACCEL_BATCH at a time (accelerometer_t.samples)
+ACCEL_BATCH = 2
 GRIPPER_STATE_HZ = 50.0
 GROUND_TRUTH_HZ = 10.0
 
@@ -188,7 +189,8 @@ TOPICS: tuple[Channel, ...] = (
       for side in ("left", "right")
       for part, msg_type, hz, what in (
           ("tactile", lcmtypes.tactile_t, TACTILE_HZ, "fingertip pressure arrays, 2 x 22 cells"),
-          ("accel", lcmtypes.accelerometer_t, ACCEL_HZ, "gripper accelerometer, palm frame, gravity included"),
+          ("accel", lcmtypes.accelerometer_t, ACCEL_HZ / ACCEL_BATCH,
+           f"gripper accelerometer, palm frame, gravity included: {ACCEL_HZ:g} Hz samples, {ACCEL_BATCH} a message"),
           ("state", lcmtypes.gripper_state_t, GRIPPER_STATE_HZ, "gripper gap, effort, stalled"))),
     Channel("tf", lcmtypes.tf_t, "robot_state, base, perception, executive", 50.0,
             ("arm", "base", "perception", "executive", "rosco frames"),

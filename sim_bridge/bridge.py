@@ -59,6 +59,7 @@ from pr2_description import (
 from rosco.actions import ActionServer, ServerGoalHandle
 from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import (
+    ACCEL_BATCH,
     ACCEL_HZ,
     CLOCK_HZ,
     GRIPPER_STATE_HZ,
@@ -151,9 +152,11 @@ class SimBridge:
         self._seq = 0
         self._schedules = {name: Schedule(hz) for name, hz in (
             ("clock", CLOCK_HZ), ("joint_states", JOINT_STATES_HZ), ("odom", ODOM_HZ), ("scan", LASER_HZ),
-            ("tactile", TACTILE_HZ), ("accel", ACCEL_HZ), ("gripper_state", GRIPPER_STATE_HZ),
+            ("tactile", TACTILE_HZ), ("accel", ACCEL_HZ / ACCEL_BATCH), ("gripper_state", GRIPPER_STATE_HZ),
             ("ground_truth", GROUND_TRUTH_HZ), ("stream", stream_hz))}
         self._sensing = Schedule(ACCEL_HZ)
+        # The accelerometer samples since the last message, per side (bounded: no bus, no reader).
+        self._accel_samples = {side: collections.deque(maxlen=ACCEL_BATCH) for side in self.grippers}
         self._servers: list[ActionServer] = []
         self.clock: Clock | None = None
         self._warn = RateLimitedWarning(log)
@@ -350,8 +353,9 @@ class SimBridge:
         self.sim_time += self.dt
         self.steps += 1
         if self._sensing.due(self.sim_time):
-            for gripper in self.grippers.values():
+            for side, gripper in self.grippers.items():
                 gripper.sense(self._sensing.period)
+                self._accel_samples[side].append(gripper.measured_acceleration().tolist())
         if self.bus is not None:
             started = time.perf_counter()
             self._publish()
@@ -405,10 +409,13 @@ class SimBridge:
         for side, gripper in self.grippers.items():
             if due["tactile"]:
                 bus.publish(f"gripper/{side}/tactile", self.tactile(side))
-            if due["accel"]:
+            if due["accel"] and self._accel_samples[side]:
                 msg = accelerometer_t()
                 msg.header = self._header(ACCELEROMETER_FRAMES[side])
-                msg.side, msg.linear_acceleration = side, gripper.measured_acceleration().tolist()
+                msg.side, msg.sample_period_s = side, self._sensing.period
+                msg.samples = list(self._accel_samples[side])
+                msg.n = len(msg.samples)
+                self._accel_samples[side].clear()
                 bus.publish(f"gripper/{side}/accel", msg)
             if due["gripper_state"]:
                 msg = gripper_state_t()

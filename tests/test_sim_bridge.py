@@ -380,3 +380,25 @@ def test_gui_without_a_display_is_a_clear_error():
     done = subprocess.run([sys.executable, "-m", "sim_bridge"], env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert "needs a display, and DISPLAY is not set" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_the_accelerometer_streams_every_sample_in_batches_in_order(bridge_process):
+    """100 Hz of samples, ACCEL_BATCH per message (as the PR2's AccelerometerState): none lost,
+    none repeated, the newest at the header's time; gravity at rest."""
+    from lcmtypes import accelerometer_t
+    from rosco.channels import ACCEL_BATCH, ACCEL_HZ
+
+    batches: list[accelerometer_t] = []
+    with Bus("bridge-test") as bus:
+        bus.subscribe("gripper/right/accel", accelerometer_t, batches.append)
+        assert Clock(bus).wait_for_sim(30), "no sim clock from the bridge"
+        assert wait_for(lambda: len(batches) >= 30, 30)
+    window = batches[1:]
+    assert all(b.n == ACCEL_BATCH == len(b.samples) for b in window)
+    assert all(b.sample_period_s == pytest.approx(1 / ACCEL_HZ) for b in window)
+    # Samples fall on physics steps (240 Hz): each message within one step of its nominal time.
+    stamps = np.array([b.header.utime for b in window]) / 1e6
+    assert np.diff(stamps) == pytest.approx(np.full(len(stamps) - 1, ACCEL_BATCH / ACCEL_HZ), abs=1 / 240 + 1e-6)
+    assert (len(window) - 1) * ACCEL_BATCH / (stamps[-1] - stamps[0]) == pytest.approx(ACCEL_HZ, rel=0.03)
+    magnitudes = np.linalg.norm(np.concatenate([b.samples for b in window]), axis=1)
+    assert np.median(magnitudes) == pytest.approx(9.81, abs=0.3)

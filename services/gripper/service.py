@@ -171,13 +171,17 @@ class GripperService:
         self._publish_signals(side, readings)
 
     def _on_accel(self, msg: accelerometer_t) -> None:
+        """A batch of samples, oldest first; the newest one is at header.utime."""
         side = self.sides.get(msg.side)
-        acceleration = np.array(msg.linear_acceleration, dtype=float)
-        if side is None or not np.all(np.isfinite(acceleration)):
+        samples = np.array(msg.samples, dtype=float).reshape(-1, 3)
+        if side is None or len(samples) != msg.n or not np.all(np.isfinite(samples)) \
+                or not (math.isfinite(msg.sample_period_s) and msg.sample_period_s >= 0):
             return
-        reading = side.bump.update(msg.header.utime / 1e6, acceleration)
-        side.bump_peak = max(side.bump_peak, reading.magnitude)
-        self._dispatch(side, reading)
+        newest = msg.header.utime / 1e6
+        for age, acceleration in zip(range(len(samples) - 1, -1, -1), samples):
+            reading = side.bump.update(newest - age * msg.sample_period_s, acceleration)
+            side.bump_peak = max(side.bump_peak, reading.magnitude)
+            self._dispatch(side, reading)
 
     def _dispatch(self, side: GripperSide, reading: Reading) -> None:
         side.notify(reading)

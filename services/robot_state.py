@@ -89,13 +89,13 @@ def main() -> None:
     links = ChangedEdges(len(moving))
     odom_edge = ChangedEdges(1)
     lock = threading.Lock()
-    heard: dict[str, float] = {"joints": -1.0, "static": -1e9}
+    heard: dict[str, float] = {"static": -1e9}
+    newest: list[joint_state_t] = []            # the newest joint states, read once per tick
     computed_at: np.ndarray | None = None       # the joint positions of xyz and quat
 
     def on_joints(msg: joint_state_t) -> None:
-        with lock:
-            robot.set_positions(list(msg.name), list(msg.position))
-            heard["joints"] = msg.header.utime / 1e6
+        with lock:                              # 100 Hz in, tf at PUBLISH_HZ: keep only the newest
+            newest[:] = [msg]
 
     def on_odom(msg: odometry_t) -> None:
         stamp = msg.header.utime / 1e6
@@ -112,8 +112,9 @@ def main() -> None:
     ctx.log.info("publishing the PR2's link frames on tf")
     while rate.sleep(ctx.stop):
         with lock:
-            if heard["joints"] < 0:
+            if not newest:
                 continue
+            robot.set_positions(list(newest[0].name), list(newest[0].position))
             if computed_at is None or not np.array_equal(robot.q, computed_at):
                 xyz, quat = robot.edge_poses(moving)
                 computed_at = robot.q.copy()

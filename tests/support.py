@@ -54,10 +54,12 @@ def _end_group(proc: subprocess.Popen) -> None:
 def free_udpm_url() -> str:
     """A udpm URL on a random port of this xdist worker's own range, so parallel runs never meet.
 
-    A set uses the port and the few above it (rosco.channels.STREAM_PORTS): ports step by 8."""
+    A set uses the port and the few above it (rosco.channels.STREAM_PORTS): ports step by PORT_SPAN."""
+    from rosco.channels import PORT_SPAN
+
     worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
     index = int(worker[2:]) if worker[2:].isdigit() else 0
-    return f"udpm://239.255.76.67:{20000 + index * 10000 + 8 * random.randrange(10000 // 8 - 1)}?ttl=0"
+    return f"udpm://239.255.76.67:{20000 + index * 10000 + PORT_SPAN * random.randrange(10000 // PORT_SPAN - 1)}?ttl=0"
 
 
 def wait_for(predicate, timeout: float, poll: float = 0.02) -> bool:

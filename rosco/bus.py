@@ -88,13 +88,13 @@ class Bus:
         self._lcs: dict[int, lcm.LCM] = {}       # port offset -> connection, opened on first use
         self._lcs_lock = threading.Lock()
         self._listeners: collections.Counter[int] = collections.Counter()  # subscriptions per port
-        self._lc_for_port(0)                       # the base port: clock, actions, statuses
         self._warn = RateLimitedWarning(self.log)
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._changes: queue.Queue[tuple[Callable[[], None], threading.Event]] = queue.Queue()
         self._changes_lock = threading.Lock()
+        self._change_queued = threading.Event()
 
     def _lc_for_port(self, offset: int) -> lcm.LCM:
         """The connection of a port; a stream's port is opened only once this process
@@ -163,7 +163,8 @@ class Bus:
             self._listeners[offset] -= 1
             if offset and not self._listeners[offset]:
                 # LCM keeps reading a port it once listened on: dropping its last
-                # reference (lcm_destroy) is the only way to stop that.
+                # reference (lcm_destroy) is the only way to stop that. (Port 0, where
+                # subscriptions come and go all the time, stays open.)
                 with self._lcs_lock:
                     self._lcs.pop(offset, None)
             sub._lc = sub._lcm_sub = None
@@ -190,6 +191,7 @@ class Bus:
             return
         done = threading.Event()
         self._changes.put((change, done))
+        self._change_queued.set()
         if threading.current_thread() is self._thread:
             return
         deadline = time.monotonic() + CHANGE_WAIT_S
@@ -226,8 +228,16 @@ class Bus:
         self._run_changes()
 
     def _dispatch(self) -> None:
-        """Handles what arrived on any open port, waiting at most DISPATCH_TIMEOUT_MS."""
-        lcs = list(self._lcs.values())
+        """Handles what arrived on any port listened on, waiting at most DISPATCH_TIMEOUT_MS.
+
+        Only those: asking a publish-only connection for its fileno would make LCM open
+        its receive socket, and the process would hear everything it sends there."""
+        with self._lcs_lock:
+            lcs = [lc for offset, lc in self._lcs.items() if self._listeners[offset]]
+        if not lcs:              # nothing to hear: wait for a subscription (or the stop)
+            self._change_queued.wait(DISPATCH_TIMEOUT_MS / 1e3)
+            self._change_queued.clear()
+            return
         if len(lcs) == 1:
             lcs[0].handle_timeout(DISPATCH_TIMEOUT_MS)
             return
@@ -247,6 +257,7 @@ class Bus:
 
     def close(self) -> None:
         self._stop.set()
+        self._change_queued.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
         self._thread = None

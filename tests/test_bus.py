@@ -121,3 +121,31 @@ def test_a_sensor_stream_reaches_only_the_processes_that_listen_on_its_port():
         assert offset in listener._lcs and offset not in bystander._lcs
         listener.unsubscribe(sub)
         assert offset not in listener._lcs
+
+
+
+def test_a_process_does_not_hear_what_it_only_publishes():
+    """Regression: the dispatcher asked every connection for its fileno, and LCM then opened a
+    receive socket on the simulator's publish-only stream ports: it heard all it sent."""
+    from urllib.parse import urlsplit
+
+    import psutil
+
+    from lcmtypes import joint_state_t
+    from rosco.bus import lcm_url, stream_url
+    from rosco.channels import port_offset
+
+    stream_port = urlsplit(stream_url(lcm_url(), port_offset("joint_states"))).port
+    states = joint_state_t()
+    states.n, states.name, states.position, states.velocity, states.effort = 1, ["head_pan_joint"], [0.2], [0.0], [0.0]
+
+    def sockets_on_stream_port() -> int:
+        return sum(1 for c in psutil.Process().net_connections(kind="udp") if c.laddr and c.laddr.port == stream_port)
+
+    with Bus("publisher") as publisher, Bus("listener") as listener:
+        publisher.subscribe("process_status", trigger_t, lambda _msg: None)   # it listens on port 0
+        heard: list[joint_state_t] = []
+        listener.subscribe("joint_states", joint_state_t, heard.append)
+        assert wait_for(lambda: publisher.publish("joint_states", states) or bool(heard), 5)
+        publisher.subscribe("process_status", trigger_t, lambda _msg: None)   # a few dispatch rounds later
+        assert sockets_on_stream_port() == 1, "only the listener's socket is bound to the stream's port"

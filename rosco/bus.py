@@ -88,6 +88,7 @@ class Bus:
         self._lcs: dict[int, lcm.LCM] = {}       # port offset -> connection, opened on first use
         self._lcs_lock = threading.Lock()
         self._listeners: collections.Counter[int] = collections.Counter()  # subscriptions per port
+        self._listened: list[lcm.LCM] = []         # the connections of those ports, for _dispatch
         self._warn = RateLimitedWarning(self.log)
         self._subs: list[Subscription] = []
         self._thread: threading.Thread | None = None
@@ -161,20 +162,26 @@ class Bus:
             sub._lc.unsubscribe(sub._lcm_sub)
             offset = port_offset(sub.channel)
             self._listeners[offset] -= 1
-            if offset and not self._listeners[offset]:
-                # LCM keeps reading a port it once listened on: dropping its last
-                # reference (lcm_destroy) is the only way to stop that. (Port 0, where
-                # subscriptions come and go all the time, stays open.)
-                with self._lcs_lock:
-                    self._lcs.pop(offset, None)
+            if not self._listeners[offset]:
+                self._listened = [lc for lc in self._listened if lc is not sub._lc]
+                if offset:
+                    # LCM keeps reading a port it once listened on: dropping its last
+                    # reference (lcm_destroy) is the only way to stop that. (Port 0, where
+                    # subscriptions come and go all the time, stays open.)
+                    with self._lcs_lock:
+                        self._lcs.pop(offset, None)
             sub._lc = sub._lcm_sub = None
 
         self._on_handler_thread(remove)
 
     def _listen(self, channel: str) -> lcm.LCM:
+        """Counts a subscription on the channel's port (on the handler thread, as all changes)."""
         offset = port_offset(channel)
+        lc = self._lc_for_port(offset)
         self._listeners[offset] += 1
-        return self._lc_for_port(offset)
+        if self._listeners[offset] == 1:
+            self._listened = [*self._listened, lc]
+        return lc
 
     def _on_handler_thread(self, change: Callable[[], None]) -> None:
         """Runs a change of the subscriptions where no dispatch can be under way.
@@ -232,8 +239,7 @@ class Bus:
 
         Only those: asking a publish-only connection for its fileno would make LCM open
         its receive socket, and the process would hear everything it sends there."""
-        with self._lcs_lock:
-            lcs = [lc for offset, lc in self._lcs.items() if self._listeners[offset]]
+        lcs = self._listened
         if not lcs:              # nothing to hear: wait for a subscription (or the stop)
             self._change_queued.wait(DISPATCH_TIMEOUT_MS / 1e3)
             self._change_queued.clear()

@@ -57,7 +57,7 @@ class ActionSpec:
             Channel(self.channel("cancel"), lcmtypes.goal_id_t, "clients", None, (srv,),
                     f"{what}: cancel by id, by stamp or all"),
             Channel(self.channel("status"), lcmtypes.goal_status_array_t, srv, 10.0, cli,
-                    f"{what}: status heartbeat", STREAM_PORTS["action status"]),
+                    f"{what}: status heartbeat"),
             Channel(self.channel("feedback"), lcmtypes.action_feedback_t, srv, None, cli,
                     f"{what}: feedback (payload {self.feedback.__name__})"),
             Channel(self.channel("result"), lcmtypes.action_result_t, srv, None, cli,
@@ -165,15 +165,17 @@ GROUND_TRUTH_HZ = 10.0
 # travel on ports of their own (the bus URL's port plus the offset): a process opens a
 # stream's port only once it publishes or subscribes there. Everything else shares port 0.
 # The gripper's signals have a port apart from its sensors: it would hear its own otherwise.
-# The clock has one so that the simulator does not hear its own 120 Hz, the action servers'
-# status heartbeats one that only action clients open (the executive, perception, tools).
+# The clock and the action heartbeats stay on port 0: nearly every process needs the clock,
+# and a process that listens on one port only waits in LCM's C loop; every further port it
+# listens on costs it a select() in Python per message (measured: more than LCM spends
+# dropping the datagrams it did not subscribe to).
 STREAM_PORTS = {"joint_states": 1, "gripper": 2, "base sensors": 3, "ground truth": 4, "camera streams": 5,
-                "gripper signals": 6, "clock": 7, "action status": 8}
-PORT_SPAN = 16  # two sets on one host need base ports at least this far apart
+                "gripper signals": 6}
+PORT_SPAN = 8  # two sets on one host need base ports at least this far apart
 
 TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
-            "sim time; every process's clock follows it when present", STREAM_PORTS["clock"]),
+            "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
             ("arm", "robot_state"),
             "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps "

@@ -98,7 +98,7 @@ def test_a_sensor_stream_reaches_only_the_processes_that_listen_on_its_port():
     from rosco.channels import port_offset
 
     offset = port_offset("joint_states")
-    assert offset and port_offset("process_status") == 0
+    assert offset and port_offset("clock") == 0
     states = joint_state_t()
     states.n, states.name, states.position, states.velocity, states.effort = 1, ["head_pan_joint"], [0.2], [0.0], [0.0]
     everything_on_the_base_port: list[str] = []

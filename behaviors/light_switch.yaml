@@ -25,9 +25,9 @@ states:
       frame: task_frame
       waypoints:
         - {arm: right, x: 0.15, y: 0.0, z: 0.06, yaw: 180, time: 3.0}
-        - {arm: right, x: 0.01, y: 0.0, z: 0.06, yaw: 180, time: 2.0}
-        - {arm: right, x: 0.01, y: 0.0, z: -0.06, yaw: 180, time: 1.5}
-        - {arm: right, x: 0.15, y: 0.0, z: -0.06, yaw: 180, time: 1.5}
+        - {arm: right, x: 0.025, y: 0.0, z: 0.06, yaw: 180, time: 2.0}
+        - {arm: right, x: 0.025, y: 0.0, z: -0.06, yaw: 180, time: 1.5}
+        - {arm: right, x: 0.10, y: 0.0, z: -0.06, yaw: 180, time: 1.5}
     transitions: {succeeded: tuck_arms, aborted: aborted}
   tuck_arms:
     block: tuck

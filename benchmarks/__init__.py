@@ -10,5 +10,6 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "set": ("benchmarks.set", "the launched set vs its simulator alone: real-time factors idle and in a behavior, "
                               "idle CPU per process, memory"),
     "profile": ("benchmarks.profile", "py-spy on every process of the launched default set: CPU and hottest frames"),
+    "ik": ("benchmarks.ik", "the arm's IK (pink): random reachable poses of each arm with the torso, level wall-facing poses"),
     "control": ("benchmarks.control", "halt on cancel, straight-line error, navigate / refined goal errors vs ground truth"),
 }

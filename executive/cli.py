@@ -202,12 +202,25 @@ def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:
             if node.status == "active":
                 print(f"  > {node.path} ({node.block})", flush=True)
             else:
-                why = f": {node.reason}" if node.reason and node.outcome != "succeeded" else ""
+                why = f": {node.reason}" if node.reason else ""
                 print(f"  < {node.path} -> {node.outcome} ({node.duration_s:.1f} s){why}", flush=True)
         if status.state == "idle" and status.last_outcome:
-            why = f" ({status.reason})" if status.reason and status.last_outcome != "succeeded" else ""
-            print(f"{status.behavior}: {status.last_outcome}{why}", flush=True)
+            print(run_summary(status), flush=True)
             return EXIT_CODES.get(status.last_outcome, OTHER_OUTCOME_EXIT)
+
+
+def run_summary(status: executive_status_t) -> str:
+    """The run's last line: its outcome, how long it took (sim s), how many nodes ran, and why it
+    ended so when it did not succeed."""
+    done = [n for n in status.nodes if n.status == "done"]
+    took = sum(n.duration_s for n in status.nodes if "/" not in n.path)
+    aborted = [n for n in done if n.outcome == "aborted"]
+    line = f"{status.behavior}: {status.last_outcome} after {took:.1f} s, {len(done)} node{'s' * (len(done) != 1)} ran"
+    if aborted:
+        line += f", {len(aborted)} aborted"
+    if status.reason and status.last_outcome != "succeeded":
+        line += f" ({status.reason})"
+    return line
 
 
 def show_status(args: argparse.Namespace) -> int:

@@ -84,10 +84,11 @@ def test_look_at_solves_from_a_head_resting_next_to_zero(resting_tilt):
     assert angles[1] > 0.3          # tilted down at a point below the camera
 
 
-def test_the_way_to_a_level_gripper_is_found_where_resolved_rate_steps_stall():
+def test_the_way_to_a_level_gripper_is_followed_and_solved():
     """Regression: velocity priority swiped every switch with the gripper 67 deg off level and
     reported every waypoint skipped. From the untucked arm the level pose needs the forearm
-    turned over past the wrist's flex limit, where resolved-rate steps stall."""
+    turned over past the wrist's flex limit: damped least squares, clipped at that limit,
+    stalled there. pink's QP steps keep the limits as constraints and follow the line."""
     from services.arm.cartesian import VP_ANGLE_TOLERANCE, VP_POSITION_TOLERANCE, tracks
     from services.arm.kinematics import ArmIk, Kinematics
     kin = Kinematics()
@@ -96,7 +97,7 @@ def test_the_way_to_a_level_gripper_is_found_where_resolved_rate_steps_stall():
     ik = ArmIk(kin, "right", untucked)
     level = pin.SE3(np.eye(3), np.array([0.47, -0.18, 1.21]))      # before the living-room switch
     tolerance = (VP_POSITION_TOLERANCE, VP_ANGLE_TOLERANCE)
-    assert not tracks(ik, others, ik.tool_pose(others), level, 3.0, tolerance)
+    assert tracks(ik, others, ik.tool_pose(others), level, 3.0, tolerance)
     solution = ik.solve(others, level)
     assert solution is not None
     error = pin.log6(ik.tool_pose(others, solution).actInv(level)).vector

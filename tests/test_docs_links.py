@@ -57,3 +57,13 @@ def _problems(document: Path) -> list[str]:
 def test_every_relative_link_in_readme_and_docs_resolves_inside_the_repository() -> None:
     problems = [problem for document in _documents() for problem in _problems(document)]
     assert not problems, "\n".join(problems)
+
+
+def test_the_readme_says_how_to_set_up_and_every_make_target_it_names_exists():
+    """Regression (issue 13): the README never mentioned `make venv`."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
+    targets = set(re.findall(r"^([a-z][a-z-]*):", makefile, re.MULTILINE))
+    named = set(re.findall(r"`make ([a-z][a-z-]*)", readme))
+    assert "venv" in named
+    assert named <= targets, f"README names make targets the Makefile lacks: {sorted(named - targets)}"

@@ -27,11 +27,17 @@ class BlockContext:
     cancelled: threading.Event
     services: Any                   # executive.services.Services: lazily made action clients
     log: Any
-    reason: list[str] = field(default_factory=list)   # why it aborted, for the status
+    reason: list[str] = field(default_factory=list)   # why it ended as it did, for the status and the run's output
 
     def abort(self, why: str) -> str:
         self.reason.append(why)
         return "aborted"
+
+    def report(self, what: str) -> None:
+        """Says what decided the outcome, or what the robot said or sensed ("bump 35.2 m/s2 > 30"):
+        it goes with the node's outcome into the status, so `rosco run` prints it."""
+        self.reason.append(what)
+        self.log.info("%s: %s", self.path, what)
 
     def sleep(self, seconds: float) -> bool:
         """Sleeps on the sim clock; False if the node was cancelled meanwhile."""

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from lcmtypes import gripper_wait_goal_t
+from lcmtypes import gripper_event_t, gripper_wait_goal_t
 
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import SIDE, call
@@ -39,7 +39,19 @@ class GripperEvent(Block):
         goal.timeout_s = 0.0  # until the child ends and this node is cancelled
         outcome, result = call(ctx, GRIPPER_WAIT_FOR_EVENT, goal)
         if outcome == "succeeded" and result is not None and result.detected:
-            ctx.log.info("%s: %s on the %s gripper (%.2f)", ctx.path, result.event.kind, goal.side,
-                         result.event.magnitude)
+            ctx.report(event_reading(result.event))
             return "detected_event"
         return outcome if outcome != "succeeded" else ctx.abort("the gripper's wait ended without an event")
+
+
+UNITS = {"contact": "N", "bump": "m/s2", "slip": "of the grip"}
+
+
+def event_reading(event: gripper_event_t) -> str:
+    """"bump 35.2 m/s2 > 30 on the right gripper": what the detector read against its threshold."""
+    where = f" ({event.finger.replace('_', ' ')})" if event.finger else ""
+    if event.kind == "slip":
+        return (f"slip {event.magnitude:.0%} {UNITS['slip']} > {event.threshold:.0%} on the {event.side} "
+                f"gripper{where}")
+    unit = UNITS.get(event.kind, "")
+    return f"{event.kind} {event.magnitude:.1f} {unit} > {event.threshold:g} on the {event.side} gripper{where}"

@@ -95,10 +95,10 @@ class Speak(Block):
                         "playing it (a plain file name, e.g. hello.wav)", "", rule=wav_problem, pattern=WAV_PATTERN))
 
     def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
-        ctx.log.info("%s says: %s", ctx.path, params["text"])
         engine = next((e for e in ENGINES if shutil.which(e)), None)
+        ctx.report(f'said "{params["text"]}"' + ("" if engine else " (no speech engine installed: text only)"))
         if engine is None:
-            return "succeeded"  # the log is the speech when no engine is installed
+            return "succeeded"
         wav = params["wav_file"]
         problem = wav_problem(wav)
         if problem:

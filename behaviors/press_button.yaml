@@ -21,9 +21,12 @@ states:
     params: {side: right, opening: 0, effort: 40}
     transitions: {succeeded: press, aborted: aborted}
   press:
+    # allow_skipped: the third waypoint lies 1.5 cm inside the button's face: the press, which the
+    # button's travel ends before the finger gets there: that waypoint is never reached.
     block: velocity_priority
     params:
       frame: task_frame
+      allow_skipped: 1
       waypoints:
         - {arm: right, x: 0.15, y: 0.0, z: 0.0, yaw: 180, time: 3.0}
         - {arm: right, x: 0.05, y: 0.0, z: 0.0, yaw: 180, time: 1.5}

@@ -22,6 +22,8 @@ from rosco.launch.config import real_time_factor
 EXIT_CODES = {"succeeded": 0, "aborted": 1, "invalid": 2, "preempted": 3}
 OTHER_OUTCOME_EXIT = 4
 EXECUTIVE_WAIT_S = 15.0
+EXECUTIVE_ANSWER_S = 3.0    # stop / step / continue: the executive's status heartbeat is heard well within this
+STOP_WAIT_S = 15.0         # a stopped run ends once its active node has halted its motion
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        ("step", "let the next node start (step mode)"),
                        ("continue", "leave step mode: run the rest on its own")):
         p = subparsers.add_parser(name, help=what)
-        p.set_defaults(func=lambda args, command=name: send(command))
+        p.set_defaults(func=lambda args, command=name: control(command))
     status = subparsers.add_parser("status", help="the executive's status")
     status.add_argument("--follow", action="store_true", help="keep printing changes until Ctrl-C")
     status.set_defaults(func=show_status)
@@ -56,14 +58,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     trigger.set_defaults(func=send_trigger)
 
 
-def send(command: str, **fields: object) -> int:
+def control(command: str) -> int:
+    """stop / step / continue a run, and say what happened: an executive that does not answer,
+    or has nothing running, is an error (exit 2), not silence."""
     with Bus("rosco-cli") as bus:
+        follower = StatusFollower(bus)
+        status = follower.wait(EXECUTIVE_ANSWER_S)
+        if status is None:
+            raise UserError(f"no executive answered on {bus.url} within {EXECUTIVE_ANSWER_S:g} s: "
+                            "is the set running? (`rosco ps`)")
+        if status.state == "idle":
+            raise UserError(f"nothing to {command}: the executive is idle"
+                            + (f" (its last run, {status.behavior}, ended {status.last_outcome})"
+                               if status.behavior else ""))
         msg = executive_command_t()
         msg.command = command
-        for key, value in fields.items():
-            setattr(msg, key, value)
         bus.publish(COMMAND_CHANNEL, msg)
-    return 0
+        if command != "stop":
+            print(f"{command}: {status.behavior} at {status.active_path or '-'}", flush=True)
+            return 0
+        deadline = time.monotonic() + STOP_WAIT_S
+        while time.monotonic() < deadline:
+            later = follower.next(0.5)
+            if later is not None and later.run_id == status.run_id and later.state == "idle":
+                print(f"stopped {later.behavior} at {status.active_path or '-'}: {later.last_outcome}", flush=True)
+                return 0
+        raise UserError(f"asked {status.behavior} to stop, but the executive still ran it {STOP_WAIT_S:g} s later "
+                        "(see `rosco status` and the executive's log)")
 
 
 def send_trigger(args: argparse.Namespace) -> int:
@@ -199,7 +220,9 @@ def follow_run(bus: Bus, follower: StatusFollower, run_id: str) -> int:
             if printed.get(node.path) == key or node.status == "pending":
                 continue
             printed[node.path] = key
-            if node.status == "active":
+            if node.status == "waiting":
+                print(f"  . {node.path} ({node.block}) waits for `rosco step`", flush=True)
+            elif node.status == "active":
                 print(f"  > {node.path} ({node.block})", flush=True)
             else:
                 why = f": {node.reason}" if node.reason else ""

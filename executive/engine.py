@@ -103,7 +103,9 @@ class Executor:
     def _entered(self, path: str, state: State) -> Callable[..., None]:
         def enter(*_args: Any) -> None:
             node = self.nodes[path]
-            node.status, node.outcome, node.reason, node.started = "active", "", "", self.services.clock.now()
+            gated = self._step_mode and state.child is None
+            node.status = "waiting" if gated else "active"   # waiting: for `rosco step`, not yet started
+            node.outcome, node.reason, node.started = "", "", self.services.clock.now()
             self._publish(node)
             if state.child is None or state.block.container:
                 self._start_task(path, state)
@@ -115,7 +117,7 @@ class Executor:
                 task = self._tasks.pop(path, None)
             if task is not None:
                 task.cancelled.set()   # a container's end stops its child (and a child's end, the watcher)
-            if self.nodes[path].status == "active":
+            if self.nodes[path].status in ("active", "waiting"):
                 self._finish_node(path, "preempted")  # left before it ended: stopped by its container
         return leave
 
@@ -140,11 +142,14 @@ class Executor:
         task.thread.start()
 
     def _run_block(self, task: _Task, state: State) -> None:
-        if self._step_mode and not state.block.container:
+        node = self.nodes[task.path]
+        if node.status == "waiting":
             while not self._step_gate.acquire(timeout=0.05):
                 if task.cancelled.is_set():
                     self._events.put((task.path, "preempted"))
                     return
+            node.status, node.started = "active", self.services.clock.now()   # its time starts now
+            self._publish(node)
         ctx = BlockContext(task.path, state.name, task.cancelled, self.services, log)
         try:
             outcome = "preempted" if task.cancelled.is_set() else state.block().run(ctx, state.params)

@@ -239,7 +239,7 @@ states:
     runner = threading.Thread(target=ex.run)
     runner.start()
     time.sleep(0.2)  # nothing may start without a step: give it the chance to misbehave
-    assert ex.nodes["a"].status == "active" and ex.nodes["a"].outcome == ""
+    assert ex.nodes["a"].status == "waiting" and ex.nodes["a"].outcome == ""   # not started: no `> a` yet
     ex.step()
     deadline = time.monotonic() + 5
     while ex.nodes["a"].status != "done" and time.monotonic() < deadline:

@@ -91,6 +91,26 @@ def test_stop_preempts_the_active_node_at_once(processes, tmp_path):
     assert run.returncode == 3 and "long: preempted" in out
 
 
+def test_rosco_stop_says_what_it_stopped_and_fails_when_nothing_answers(processes, tmp_path):
+    """Regression (issue 13): `rosco stop` printed nothing and exited 0 with no executive."""
+    def stop() -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "rosco.cli", "stop"], capture_output=True, text=True, timeout=40)
+
+    alone = stop()
+    assert alone.returncode == 2 and "no executive answered" in alone.stderr and "Traceback" not in alone.stderr
+    processes.python("-m", "executive")
+    with Bus("stop-cli-test") as bus:
+        run = rosco("run", str(write(tmp_path, LONG, "long.yaml")))
+        statuses_once_active(bus, "nap")
+        stopped = stop()
+        assert stopped.returncode == 0, stopped.stdout + stopped.stderr
+        assert stopped.stdout.strip() == "stopped long at nap: preempted"
+        run.communicate(timeout=20)
+        idle = stop()
+    assert idle.returncode == 2 and "nothing to stop: the executive is idle (its last run, long, ended preempted)" \
+        in idle.stderr
+
+
 def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
     processes.python("-m", "executive")
     path = write(tmp_path, BEHAVIOR, "chores.yaml")
@@ -111,6 +131,12 @@ def test_one_node_runs_alone_and_step_mode_waits_for_steps(processes, tmp_path):
         subprocess.run([sys.executable, "-m", "rosco.cli", "trigger"], timeout=20)
     out, err = stepped.communicate(timeout=30)
     assert stepped.returncode == 0, out + err
+    # Regression (issue 13): step mode printed `> nap` before the node started, and its time
+    # included the 0.5 s it waited for the step.
+    waits, starts = out.index("  . nap (sleep) waits for `rosco step`"), out.index("  > nap (sleep)")
+    assert waits < starts, out
+    napped = re.search(r"  < nap -> succeeded \((\d+\.\d) s\)", out)
+    assert napped and 0.2 <= float(napped.group(1)) < 0.45, out
 
 
 def test_ctrl_c_on_rosco_run_stops_the_run_and_still_reports_preempted(processes, tmp_path):

@@ -28,7 +28,7 @@ class node_status_t(object):
         """ LCM Type: string """
         self.outcome = ""
         """
-        pending, active, done
+        pending, waiting (step mode: for `rosco step`), active, done
         LCM Type: string
         """
 

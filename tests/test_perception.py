@@ -158,6 +158,7 @@ def test_perception_looks_only_when_asked(world: World):
     clock = world.clock
     began = clock.now()
     assert not clock.wait_until(lambda: looks, 4.0), f"looked {len(looks)} times unasked"
+    asked = clock.now()
     watch_tags(world, 4.0)
     watched = clock.now()
     assert clock.wait_until(lambda: len(looks) >= 3, 20.0), f"{len(looks)} looks while watched"
@@ -166,7 +167,8 @@ def test_perception_looks_only_when_asked(world: World):
     assert 3 <= len(during) <= 6, during                       # 1 Hz for 4 s (one may be under way at the end)
     quiet = clock.now()
     assert not clock.wait_until(lambda: any(t > quiet for t in looks), 4.0), "kept looking after the watch ran out"
-    assert all(t > watched for t in looks) and began < watched
+    # The first look may be stamped (its picture's time) before watch_tags returned, never before it was asked.
+    assert all(t >= asked for t in looks) and began < asked
     # `rosco frames --watch-tags` watches while it listens, and ends its watch when done.
     before = clock.now()
     shown = subprocess.run([sys.executable, "-m", "rosco.cli", "frames", "--listen", "3", "--watch-tags"],

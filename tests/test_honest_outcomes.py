@@ -60,8 +60,9 @@ def services(bus: Bus) -> Iterator[Services]:
     s.close()
 
 
-def arm_answering(bus: Bus, skipped: list[int]) -> ActionServer:
-    """An arm/velocity_priority server whose swipe skips `skipped` (0-based) of 4 waypoints."""
+def swipe(tmp_path: Path, bus: Bus, services: Services, skipped: list[int], allow: int) -> tuple[str, str]:
+    """Runs the swipe node against an arm/velocity_priority server whose swipe skips `skipped`
+    (0-based) of 4 waypoints: (outcome, reason)."""
     def execute(handle):
         arm = arm_waypoints_result_t()
         arm.arm, arm.reached = "right", 4 - len(skipped)
@@ -70,42 +71,31 @@ def arm_answering(bus: Bus, skipped: list[int]) -> ActionServer:
         result = velocity_priority_result_t()
         result.arms, result.n = [arm], 1
         return result
-    return ActionServer(bus, Clock(bus), VELOCITY_PRIORITY, execute).start()
 
-
-def swipe(tmp_path: Path, services: Services, allow: int) -> tuple[str, str]:
     path = tmp_path / "swipe_test.yaml"
     path.write_text(SWIPE.format(allow=allow))
-    return run_node(load_behavior(path).machine.states["swipe"], "swipe", services)
+    server = ActionServer(bus, Clock(bus), VELOCITY_PRIORITY, execute).start()
+    try:
+        return run_node(load_behavior(path).machine.states["swipe"], "swipe", services)
+    finally:
+        server.close()
 
 
 def test_a_skipped_waypoint_aborts_the_swipe_and_says_which(tmp_path, bus, services):
     """Regression: light_switch said `succeeded` while the log said `skipped waypoints [2, 3]`."""
-    server = arm_answering(bus, skipped=[3])
-    try:
-        outcome, reason = swipe(tmp_path, services, allow=0)
-    finally:
-        server.close()
+    outcome, reason = swipe(tmp_path, bus, services, skipped=[3], allow=0)
     assert outcome == "aborted"
     assert "right arm skipped waypoint 4 of 4, ended 2.1 cm and 2.6 deg from the last" in reason
     assert "allow_skipped is 0: something blocked the arm, or a waypoint is out of its reach" in reason
 
 
 def test_allow_skipped_accepts_a_skip_and_the_outcome_still_counts_it(tmp_path, bus, services):
-    server = arm_answering(bus, skipped=[3])
-    try:
-        outcome, reason = swipe(tmp_path, services, allow=1)
-    finally:
-        server.close()
-    assert (outcome, reason) == ("succeeded", "right arm skipped waypoint 4 of 4, ended 2.1 cm and 2.6 deg from the last")
+    assert swipe(tmp_path, bus, services, skipped=[3], allow=1) == \
+        ("succeeded", "right arm skipped waypoint 4 of 4, ended 2.1 cm and 2.6 deg from the last")
 
 
 def test_a_swipe_that_reached_every_waypoint_succeeds_and_says_so(tmp_path, bus, services):
-    server = arm_answering(bus, skipped=[])
-    try:
-        outcome, reason = swipe(tmp_path, services, allow=0)
-    finally:
-        server.close()
+    outcome, reason = swipe(tmp_path, bus, services, skipped=[], allow=0)
     assert outcome == "succeeded" and reason.startswith("right arm reached all 4 waypoints")
 
 

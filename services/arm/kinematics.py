@@ -51,11 +51,9 @@ class Kinematics:
         self.model = pr2_description.model()
         self.limits: dict[str, JointLimits] = joint_limits()
         self._q_slot: dict[str, tuple[int, int]] = {}
-        self._v_index: dict[str, int] = {}
         for j in range(1, self.model.njoints):
             joint = self.model.joints[j]
             self._q_slot[self.model.names[j]] = (joint.idx_q, joint.nq)
-            self._v_index[self.model.names[j]] = joint.idx_v
 
     def new_data(self) -> pin.Data:
         return self.model.createData()
@@ -65,17 +63,8 @@ class Kinematics:
 
     def configuration(self, positions: Mapping[str, float]) -> np.ndarray:
         """Pinocchio's q from joint angles by name; unnamed joints at zero."""
-        q = pin.neutral(self.model)
-        for name, value in positions.items():
-            slot = self._q_slot.get(name)
-            if slot is None:
-                continue
-            start, nq = slot
-            if nq == 2:
-                q[start:start + 2] = np.cos(value), np.sin(value)
-            else:
-                q[start] = value
-        return q
+        known = [(self._q_slot[name], value) for name, value in positions.items() if name in self._q_slot]
+        return _angles_into(pin.neutral(self.model), [slot for slot, _ in known], [value for _, value in known])
 
     def frame_pose(self, data: pin.Data, q: np.ndarray, frame: str) -> pin.SE3:
         """Pose of `frame` in base_footprint."""
@@ -90,6 +79,16 @@ class Kinematics:
         joint_id = self.model.frames[self.model.getFrameId(frame)].parentJoint
         ids = {self.model.getJointId(name) for name in joints}
         return any(j in ids for j in self.model.supports[joint_id])
+
+
+def _angles_into(q: np.ndarray, slots: list[tuple[int, int]], values) -> np.ndarray:
+    """Writes angles into Pinocchio's q at (idx_q, nq) slots: continuous joints (nq 2) as cos, sin."""
+    for (start, nq), value in zip(slots, values):
+        if nq == 2:
+            q[start:start + 2] = math.cos(value), math.sin(value)
+        else:
+            q[start] = value
+    return q
 
 
 def pose_error(current: pin.SE3, target: pin.SE3) -> np.ndarray:
@@ -114,33 +113,25 @@ class IkChain:
         keep = {full.getJointId(name) for name in self.joints}
         locked = [j for j in range(1, full.njoints) if j not in keep]
         self.model = pin.buildReducedModel(full, locked, kin.configuration(others))
-        finite = np.isfinite(self.model.lowerPositionLimit) & (self.model.upperPositionLimit < 1e10)
-        self.model.lowerPositionLimit[finite] += LIMIT_MARGIN_RAD
-        self.model.upperPositionLimit[finite] -= LIMIT_MARGIN_RAD
-        self.model.velocityLimit = VELOCITY_SHARE * self.model.velocityLimit
-        self.data = self.model.createData()
         self._slots = []
         for name in self.joints:
             joint = self.model.joints[self.model.getJointId(name)]
             self._slots.append((joint.idx_q, joint.nq, joint.idx_v))
-        self.lower = np.array([self._bound(name, self.model.lowerPositionLimit, -np.inf) for name in self.joints])
-        self.upper = np.array([self._bound(name, self.model.upperPositionLimit, np.inf) for name in self.joints])
+        bounded = [start for start, nq, _ in self._slots if nq == 1]   # not the (cos, sin) of continuous joints
+        self.model.lowerPositionLimit[bounded] += LIMIT_MARGIN_RAD
+        self.model.upperPositionLimit[bounded] -= LIMIT_MARGIN_RAD
+        self.model.velocityLimit = VELOCITY_SHARE * self.model.velocityLimit
+        self.data = self.model.createData()
+        self.lower = np.array([self.model.lowerPositionLimit[start] if nq == 1 else -np.inf
+                               for start, nq, _ in self._slots])
+        self.upper = np.array([self.model.upperPositionLimit[start] if nq == 1 else np.inf
+                               for start, nq, _ in self._slots])
         self.position_limit = ConfigurationLimit(self.model)
         self.velocity_limit = VelocityLimit(self.model)
 
-    def _bound(self, name: str, limits: np.ndarray, unbounded: float) -> float:
-        joint = self.model.joints[self.model.getJointId(name)]
-        return unbounded if joint.nq == 2 else float(limits[joint.idx_q])
-
     def q(self, theta: np.ndarray) -> np.ndarray:
         """pink's configuration from angles in `joints` order (continuous joints as cos, sin)."""
-        q = np.empty(self.model.nq)
-        for (start, nq, _), value in zip(self._slots, theta):
-            if nq == 2:
-                q[start:start + 2] = np.cos(value), np.sin(value)
-            else:
-                q[start] = value
-        return q
+        return _angles_into(np.empty(self.model.nq), [(start, nq) for start, nq, _ in self._slots], theta)
 
     def velocity(self, v: np.ndarray) -> np.ndarray:
         """A tangent vector of the chain as joint velocities in `joints` order."""
@@ -238,7 +229,8 @@ class ArmIk:
     def step(self, others: Mapping[str, float], target: pin.SE3, twist: np.ndarray, dt: float) -> np.ndarray:
         """Moves the setpoint one period towards `target` (with feed-forward `twist`); returns dθ/dt."""
         chain = self.chain(others)
-        current = chain.tool_pose(self.theta)
+        configuration = Configuration(chain.model, chain.data, chain.q(self.theta))
+        current = configuration.get_transform_frame_to_world(self.tool)
         command = twist + self.gains.pose_gain * pose_error(current, target)
         command[:3] = _capped(command[:3], self.gains.max_linear_speed)
         command[3:] = _capped(command[3:], self.gains.max_angular_speed)
@@ -246,7 +238,6 @@ class ArmIk:
                                            current.translation + command[:3] * dt))
         self._posture_task.set_target(chain.q(self.posture))
         self._posture_task.gain = min(1.0, self.gains.posture_gain * dt)
-        configuration = Configuration(chain.model, chain.data, chain.q(self.theta))
         v = solve_ik(configuration, [self._pose_task, self._posture_task], dt, solver=QP_SOLVER,
                      limits=[chain.position_limit, chain.velocity_limit], safety_break=False)
         velocity = chain.velocity(v)

@@ -11,5 +11,6 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
                               "idle CPU per process, memory"),
     "profile": ("benchmarks.profile", "py-spy on every process of the launched default set: CPU and hottest frames"),
     "ik": ("benchmarks.ik", "the arm's IK (pink): random reachable poses of each arm with the torso, level wall-facing poses"),
+    "tactile": ("benchmarks.tactile", "bump events in free waves of the arm (should be none) and the delay of a real bump"),
     "control": ("benchmarks.control", "halt on cancel, straight-line error, navigate / refined goal errors vs ground truth"),
 }

@@ -3,8 +3,9 @@
 A behavior is a hierarchical state machine: a name, a start state, its outcomes, states
 (block + parameters + transitions from each outcome to a state or an outcome of the
 machine), nested machines (inline under a container block, or a saved behavior through the
-`state_machine` block). `preempted` needs no wiring: it always propagates up. Cycles are
-allowed (retries).
+`state_machine` block), and nodes of the states library (`library: NAME` in place of the block
+and its parameters: the saved entry, checked where it is saved, wired by the behavior).
+`preempted` needs no wiring: it always propagates up. Cycles are allowed (retries).
 
 A file is user input, checked completely before anything runs, every problem one line
 `FILE:LINE: state 'PATH': field 'FIELD': what is wrong; what to do`:
@@ -17,12 +18,14 @@ A file is user input, checked completely before anything runs, every problem one
    state at a time by its block's model so that each problem names the state by its path in
    the hierarchy;
 3. meaning: every outcome wired to a state or an outcome that exists, every state reachable,
-   frames known, nested files loadable.
+   frames known, nested files and library entries loadable.
+
+Items of lists are counted from 1, as people count: `key_frames[1]` is "key frame 1".
 """
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +34,15 @@ import yaml
 from executive import confine
 from executive.blocks import BASE_OUTCOMES, Block, registry
 from executive.params import as_written, did_you_mean
-from executive.schema import DEFAULT_OUTCOMES, FORMAT, ONE_LEVEL, models, product_blocks, state_model
+from executive.schema import DEFAULT_OUTCOMES, FORMAT, ONE_LEVEL, LibraryState, models, product_blocks, state_model
 from pr2_description import link_names
 from rosco.errors import UserError
 from rosco.schema import SchemaError, StrictModel, validate
-from rosco.yamlfile import load, yaml_problem
+from rosco.yamlfile import LineDict, load, yaml_problem
 
 EXPECT = "a behavior: a mapping with format, name, start, outcomes and states"
+ENTRY = "a library entry: a mapping with block and params"
+ENTRY_ONLY = ("format", "name", "from")   # an entry's own fields, beside the node it saves
 ALWAYS_KNOWN_FRAMES = {"map", "odom", "base_footprint", "task_frame"}
 RUNTIME_FRAME = re.compile(r"^(tag_\d+|task_[A-Za-z0-9_]+|face(_[A-Za-z0-9_]+)?)$")
 _DUPLICATE = re.compile(r":(\d+): key .* appears twice in the same mapping \(lines (\d+) and \d+\)")
@@ -53,6 +58,7 @@ class State:
     line: int
     child: "Machine | None" = None  # containers and state_machine
     outcomes: tuple[str, ...] = ()
+    library: str = ""               # the library entry the node runs (`library: NAME`), if any
 
 
 @dataclass
@@ -100,6 +106,7 @@ class _Checker:
     problems: list[str] = field(default_factory=list)
     loading: tuple[Path, ...] = ()
     unwired: set[str] = field(default_factory=set)   # states whose outcomes or transitions are not known
+    entries: dict[str, tuple[Path, Any] | str] = field(default_factory=dict)   # read once: (file, data) or why not
 
     def problem(self, line: int, message: str, state: str | None = None, fld: str | None = None) -> None:
         where = f"{self.path}:{line}:" if line else f"{self.path}:"
@@ -142,6 +149,8 @@ class _Checker:
         if not isinstance(spec, dict):
             self.problem(line, "must be a mapping with 'block', 'params' and 'transitions'", state=where)
             return None
+        if "library" in spec:
+            return self.library_node(path, spec, line)
         block = registry().get(spec.get("block")) if isinstance(spec.get("block"), str) else None
         if block is None:
             self.unknown_block(where, spec, line)
@@ -166,6 +175,76 @@ class _Checker:
             return State(name, block, {}, _transitions_as_written(spec), line, child, outcomes)
         params = {p.name: p.to_si(getattr(checked.params, p.name)) for p in block.params}
         return State(name, block, params, dict(checked.transitions), line, child, outcomes)
+
+    def library_node(self, path: str, spec: dict, line: int) -> State | None:
+        """A `library: NAME` node: the entry's block, parameters and child machine, checked in the
+        entry's file; its outcomes wired by this machine's `transitions`."""
+        where, name_line = _where(path), _line(spec, "library") or line
+        for other in ("block", "params", "machine"):
+            if other in spec:
+                self.problem(_line(spec, other), "a library node runs its entry as saved: give 'library' and "
+                             "'transitions' only; to change it, copy the entry (`rosco library show NAME`) into "
+                             "this file as a block node", state=where, fld=other)
+                return None
+        checked = self.structure(LibraryState, spec, where)
+        node = self.saved(path, checked.library, name_line) if checked is not None else None
+        return None if node is None else replace(node, transitions=dict(checked.transitions), line=line)
+
+    def saved(self, path: str, name: str, line: int) -> State | None:
+        """The node library entry `name` saves, checked in the entry's file as node `path` of this
+        machine (the frames this behavior makes are known there); None when it has problems."""
+        where = _where(path)
+        found = self.entry(name)
+        if isinstance(found, str):
+            self.problem(line, found, state=where, fld="library")
+            return None
+        file, data = found
+        if file in (*self.loading, self.path.resolve()):
+            self.problem(line, f"library entry '{name}' includes itself (through "
+                         f"{' -> '.join(p.name for p in (*self.loading, self.path))})", state=where, fld="library")
+            return None
+        checker = _Checker(file, set(), loading=(*self.loading, self.path.resolve()))
+        checker.known_frames = self.known_frames | checker.made_frames(data.get("machine"))
+        node = checker.state(path, _node_of(data), data.line)
+        if "transitions" in data:
+            checker.problem(_line(data, "transitions"), "a library entry has no transitions: each behavior that "
+                            "runs it says where its outcomes go; remove them", fld="transitions")
+        self.problems.extend(checker.problems)
+        self.unwired |= checker.unwired
+        return None if node is None or checker.problems else replace(node, library=name)
+
+    def entry(self, name: str) -> tuple[Path, Any] | str:
+        """The file and data of library entry `name`, or what is wrong (read once per file checked)."""
+        if name not in self.entries:
+            try:
+                file = confine.library_entry(name)
+                if not file.is_file():
+                    found: tuple[Path, Any] | str = (f"no library entry '{name}'"
+                                                     f"{did_you_mean(name, confine.library_entries())} "
+                                                     "(`rosco library list` shows the entries)")
+                else:
+                    found = (file, load(file, expect=ENTRY))
+            except confine.OutsideRoots as err:
+                found = f"library entry '{name}': {err.reason}"
+            except yaml.YAMLError as err:   # rosco.yamlfile's YamlFileError: the entry's file and line named
+                found = f"library entry '{name}' cannot be read: {yaml_problem(file, err)}"
+            self.entries[name] = found
+        return self.entries[name]
+
+    def made_frames(self, data: Any) -> set[str]:
+        """The frames the states of a machine (or file) will make: named after nodes whose block
+        (or library entry's block) makes one."""
+        made = set()
+        for name, spec in _all_states(data):
+            if not isinstance(spec, dict):
+                continue
+            block = spec.get("block")
+            if isinstance(spec.get("library"), str) and confine.ENTRY_NAME.match(spec["library"]):
+                found = self.entry(spec["library"])
+                block = found[1].get("block") if isinstance(found, tuple) else None
+            if isinstance(block, str) and getattr(registry().get(block), "makes_frame", False):
+                made.add(str(name))
+        return made
 
     def unknown_block(self, where: str, spec: dict, line: int) -> None:
         given = spec.get("block")
@@ -226,7 +305,8 @@ class _Checker:
             for outcome, target in state.transitions.items():
                 tline = _line(transitions, outcome) or state.line
                 if known and outcome not in state.outcomes:
-                    self.problem(tline, f"{state.block.name} has no outcome '{outcome}'"
+                    what = f"library entry '{state.library}'" if state.library else state.block.name
+                    self.problem(tline, f"{what} has no outcome '{outcome}'"
                                  f"{did_you_mean(outcome, state.outcomes)}; its outcomes: {', '.join(state.outcomes)}",
                                  state=where, fld=f"transitions.{outcome}")
                 elif target not in states_data and target not in machine.outcomes:
@@ -273,6 +353,13 @@ def _outcomes(data: Any) -> tuple[str, ...]:
     return tuple(dict.fromkeys([*names, "preempted"]))
 
 
+def _node_of(entry: LineDict) -> LineDict:
+    """The node a library entry saves (block, params, machine), with the entry file's lines."""
+    node = LineDict({k: v for k, v in entry.items() if k not in ENTRY_ONLY and k != "transitions"})
+    node.line, node.key_lines = entry.line, entry.key_lines
+    return node
+
+
 def _transitions_as_written(spec: dict) -> dict[str, str]:
     """The wiring of a state with problems, for the checks of the machine around it."""
     raw = spec.get("transitions")
@@ -291,15 +378,24 @@ def load_behavior(path: str | Path, loading: tuple[Path, ...] = ()) -> Behavior:
         data = load(path, expect=EXPECT)
     except yaml.YAMLError as err:   # rosco.yamlfile's YamlFileError: one line, file and line named
         raise BehaviorError([_duplicate_in_words(path, str(err)) or yaml_problem(path, err)]) from None
-    blocks = registry()
-    made = {str(n) for n, s in _all_states(data) if isinstance(s, dict) and isinstance(s.get("block"), str)
-            and getattr(blocks.get(s["block"]), "makes_frame", False)}
-    checker = _Checker(path, ALWAYS_KNOWN_FRAMES | robot_frames() | made, loading=loading)
+    checker = _Checker(path, set(), loading=loading)
+    checker.known_frames = ALWAYS_KNOWN_FRAMES | robot_frames() | checker.made_frames(data)
     checker.structure(models(), data, None)
     machine = checker.machine(data, "")
     if checker.problems or machine is None:
         raise BehaviorError(checker.problems or [f"{path}: the behavior has no states"])
     return Behavior(data["name"], data.get("description", ""), machine, path)
+
+
+def entry_node(name: str) -> State:
+    """The node library entry `name` saves, checked on its own (BehaviorError lists its problems):
+    its block, parameters, child machine and outcomes."""
+    models()   # completes the containers' state models (their child Machine)
+    checker = _Checker(confine.library_dir(), ALWAYS_KNOWN_FRAMES | robot_frames())
+    node = checker.saved(name, name, 0)
+    if node is None:
+        raise BehaviorError(checker.problems)
+    return node
 
 
 def _all_states(data: Any) -> list[tuple[Any, Any]]:
@@ -333,7 +429,15 @@ def _duplicate_in_words(path: Path, refusal: str) -> str | None:
     where = f"{path}:{line}:" + (f" state '{_where('/'.join(state))}':" if state else "")
     if not fld:
         return f"{where} two states of one machine have this name (lines {first} and {line}); rename one"
-    return f"{where} field '{'.'.join(map(str, fld))}': given twice (lines {first} and {line}); keep only one"
+    return f"{where} field '{_field_path(fld)}': given twice (lines {first} and {line}); keep only one"
+
+
+def _field_path(loc: list[Any]) -> str:
+    """['params', 'key_frames', 0, 'time'] -> 'params.key_frames[1].time' (items counted from 1)."""
+    text = ""
+    for part in loc:
+        text += f"[{part + 1}]" if isinstance(part, int) else f".{part}" if text else str(part)
+    return text
 
 
 def _split_state(loc: tuple[Any, ...]) -> tuple[list[str], list[Any]]:
@@ -364,4 +468,5 @@ def _key_at(root: yaml.Node | None, line: int) -> tuple[Any, ...] | None:
     return None
 
 
-__all__ = ["BASE_OUTCOMES", "FORMAT", "Behavior", "BehaviorError", "Machine", "State", "load_behavior"]
+__all__ = ["BASE_OUTCOMES", "ENTRY", "FORMAT", "Behavior", "BehaviorError", "Machine", "State", "entry_node",
+           "load_behavior"]

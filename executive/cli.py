@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import queue
 import sys
 import time
@@ -12,6 +13,8 @@ from pathlib import Path
 
 from executive import confine
 from executive.behavior import BehaviorError, load_behavior
+from executive.blocks import Block
+from executive.params import Param, did_you_mean, in_unit_of, limits_text
 from executive.schema import behavior_schema, params_model, product_blocks
 from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
 from lcmtypes import executive_command_t, executive_status_t, trigger_t
@@ -49,6 +52,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     validate.add_argument("files", nargs="+", type=Path)
     validate.set_defaults(func=validate_files)
     blocks = subparsers.add_parser("blocks", help="the building blocks and their parameters")
+    blocks.add_argument("name", nargs="?", help="one block in full: its parameters, list items' fields, the joints "
+                                                "of joint angles with their limits")
     group = blocks.add_mutually_exclusive_group()
     group.add_argument("--json", action="store_true", help="as JSON")
     group.add_argument("--schema", action="store_true", help="the JSON Schema of behavior files")
@@ -274,15 +279,27 @@ def validate_files(args: argparse.Namespace) -> int:
 
 
 def list_blocks(args: argparse.Namespace) -> int:
-    """The blocks, their parameters and outcomes; their models' JSON Schema, the same the validator uses."""
+    """The blocks, their parameters and outcomes (or one block in full); their models' JSON Schema,
+    the same the validator uses."""
     blocks = product_blocks()
     if args.schema:
+        if args.name:
+            raise UserError("--schema is the schema of whole behavior files: leave out the block's name "
+                            f"(`rosco blocks {args.name} --json` gives its parameters' schema)")
         print(json.dumps(behavior_schema(), indent=2))
         return 0
+    if args.name:
+        if args.name not in blocks:
+            raise UserError(f"unknown block '{args.name}'"
+                            f"{did_you_mean(args.name, blocks) or '; see `rosco blocks` for the list'}")
+        blocks = {args.name: blocks[args.name]}
     if args.json:
         print(json.dumps({name: {"doc": b.doc, "outcomes": list(b.all_outcomes()), "container": b.container,
                                  "params": params_model(b).model_json_schema()}
                           for name, b in blocks.items()}, indent=2))
+        return 0
+    if args.name:
+        print(block_text(blocks[args.name]))
         return 0
     for name, block in blocks.items():
         print(f"{name}: {block.doc}")
@@ -292,3 +309,45 @@ def list_blocks(args: argparse.Namespace) -> int:
             for item in param.item if isinstance(param.item, tuple) else ():
                 print(f"      each {param.each or 'item'}: {item.name}: {item.describe()} - {item.doc}")
     return 0
+
+
+def block_text(block: type[Block]) -> str:
+    """One block in full (`rosco blocks NAME`): every parameter and list item's field, the joints of
+    joint angles in order with their pr2.urdf limits, and the arm poses the block moves to."""
+    lines = [f"{block.name}: {block.doc}",
+             f"outcomes: {', '.join(block.all_outcomes())}{'  (holds a child machine)' if block.container else ''}",
+             "parameters:" if block.params else "parameters: none"]
+    for param in block.params:
+        lines += _param_lines(param, "  ")
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for pose, angles in block.poses.items():
+        groups.setdefault(tuple(angles), []).append(pose)
+    if groups:
+        lines.append("poses it moves to (pr2_description's presets):")
+    for joints, poses in groups.items():
+        lines += _joint_rows(joints, "deg", "  ", {pose: block.poses[pose] for pose in poses})
+    return "\n".join(lines)
+
+
+def _param_lines(param: Param, indent: str) -> list[str]:
+    lines = [f"{indent}{param.name}: {param.describe()} - {param.doc}"]
+    if param.kind == "joints":
+        lines += _joint_rows(param.joints, param.unit, indent + "  ")
+    if isinstance(param.item, tuple):
+        lines.append(f"{indent}  each {param.each or 'item'} has:")
+        for item in param.item:
+            lines += _param_lines(item, indent + "    ")
+    return lines
+
+
+def _joint_rows(joints: tuple[str, ...], unit: str, indent: str,
+                poses: dict[str, dict[str, float]] | None = None) -> list[str]:
+    """A table of joints in the order values are written: number, name, limits (and poses, in deg)."""
+    poses = poses or {}
+    rows = [(f"{indent}{'':>2}  {'joint':<24}{'limits (pr2.urdf)':<20}" + "".join(f"{p:>14}" for p in poses)).rstrip()]
+    for number, joint in enumerate(joints, start=1):
+        limits = limits_text(Param(joint, "float", joint, unit=unit, joint=joint))
+        rows.append((f"{indent}{number:>2}  {joint:<24}{limits:<20}"
+                     + "".join(f"{in_unit_of(round(math.degrees(p[joint]), 1), 'deg'):>14}" for p in poses.values()))
+                    .rstrip())
+    return rows

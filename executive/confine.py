@@ -16,6 +16,7 @@ of their own: speech goes to `$ROSCO_HOME/speech/`.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -27,6 +28,9 @@ from rosco.paths import rosco_home
 ENV = "ROSCO_BEHAVIOR_PATH"
 BEHAVIORS_DIR = Path(__file__).resolve().parents[1] / "behaviors"
 STUBS_DIR = BEHAVIORS_DIR / "stubs"
+# A library entry's name: a plain file name in the library folder (no folder, no `..`, no dot first).
+ENTRY_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
+LINK_OUT = "replace the link with the file itself (nothing was read or written)"
 
 # The states of the files being included, outermost first: a refusal deep inside names the
 # node's path in the hierarchy (situate/refine), not only its name in its own file.
@@ -48,6 +52,18 @@ class OutsideRoots(UserError):
 def library_dir() -> Path:
     """The states library: saved nodes, and the one-node behaviors `rosco library run` makes."""
     return rosco_home() / "library"
+
+
+def library_entry(name: str) -> Path:
+    """The file of the library entry `name` (an ENTRY_NAME), resolved: inside the library folder,
+    else OutsideRoots (a link that leads out). Whether it exists is the caller's question."""
+    return resolve_inside(library_dir() / f"{name}.yaml", [library_dir()], "library entries may be in",
+                          remedy=LINK_OUT)
+
+
+def library_entries() -> list[str]:
+    """The names of the entries in the library folder, sorted."""
+    return sorted(p.stem for p in library_dir().glob("*.yaml") if ENTRY_NAME.match(p.stem))
 
 
 def speech_dir() -> Path:

@@ -1,36 +1,37 @@
 """The states library (thesis 4.1.2.3) and stubs (3.2.2): saved nodes and saved starting points.
 
-A library entry is one parameterized node (block + params), saved as YAML under
-$ROSCO_HOME/library/, to add to behaviors or run directly. A stub is a saved behavior to start
-a new one from (`rosco new FILE --from STUB`). Entries and stubs are read only from their own
-folders (a link that leads out is refused, executive.confine); the files an entry or a new
-behavior includes are kept pointing where they pointed, and are checked again when loaded.
-Every write is atomic: a file is either the old one or the new one, never half of each.
+A library entry is one parameterized node (block + params, and a container's child machine),
+saved as YAML under $ROSCO_HOME/library/, to run in behaviors (a node `library: NAME`, checked
+by executive.behavior) or directly. A stub is a saved behavior to start a new one from
+(`rosco new FILE --from STUB`): copied as text, so its comments stay. Entries and stubs are
+read only from their own folders (a link that leads out is refused, executive.confine); the
+files an entry or a new behavior includes are kept pointing where they pointed, and are
+checked again when loaded. Every write is atomic: a file is either the old one or the new one,
+never half of each; an entry is replaced only when asked (--force).
 """
 from __future__ import annotations
 
 import argparse
 import difflib
 import os
-import re
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from executive import confine
-from executive.behavior import BehaviorError, load_behavior
+from executive.behavior import ENTRY, BehaviorError, entry_node, load_behavior
 from executive.blocks import registry
-from executive.confine import STUBS_DIR, library_dir
+from executive.confine import ENTRY_NAME as NAME
+from executive.confine import LINK_OUT, STUBS_DIR, library_dir
+from executive.params import yaml_text
 from rosco.errors import UserError
 from rosco.yamlfile import load
 
-NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
-ENTRY = "a library entry: a mapping with block and params"
-LINK_OUT = "replace the link with the file itself (nothing was read or written)"
+FLOW_WIDTH = 100   # a list or mapping of plain values this short is shown on one line, as behaviors write it
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -82,7 +83,7 @@ def _missing(name: str) -> UserError:
 def _read_entry(name: str, path: Path) -> dict[str, Any]:
     """An entry's data, read only if it is a file in the library folder and names a known block."""
     try:
-        confine.resolve_inside(path, [library_dir()], "library entries may be in", remedy=LINK_OUT)
+        confine.library_entry(name)
     except confine.OutsideRoots as err:
         raise err.at(f"library entry '{name}'") from None
     data = load(path, expect=ENTRY)
@@ -101,11 +102,16 @@ def get(name: str) -> dict[str, Any]:
     return _read_entry(name, path)
 
 
-def add_from_behavior(name: str, file: Path, node: str) -> Path:
-    """Copies a node (its block and parameters as written) of a behavior into the library.
+def add_from_behavior(name: str, file: Path, node: str, force: bool = False) -> Path:
+    """Copies a node (its block and parameters as written) of a behavior into the library; a node
+    that runs a library entry is saved as a copy of that entry. An entry of that name is
+    replaced only with `force`.
 
     Files it includes are saved as absolute paths, so the entry means the same from the library."""
     path = _entry_path(name)
+    if os.path.lexists(path) and not force:
+        raise UserError(f"library entry '{name}' exists already ({path}): add --force to replace it, or choose "
+                        "another name (nothing was written)")
     behavior = load_behavior(file)
     states = dict(behavior.walk())
     if node not in states:
@@ -114,16 +120,67 @@ def add_from_behavior(name: str, file: Path, node: str) -> Path:
     parts = node.split("/")
     for depth, part in enumerate(parts):
         spec = (spec["states"] if "states" in spec else spec["machine"]["states"])[part]
-        if spec.get("block") == "state_machine" and depth < len(parts) - 1:
+        inner = depth < len(parts) - 1
+        if inner and "library" in spec:
+            raise UserError(f"{file}: node '{node}' is in library entry '{spec['library']}', which '{part}' runs: "
+                            f"save --node {'/'.join(parts[:depth + 1])} whole, or add it from a behavior file "
+                            "that holds it")
+        if inner and spec.get("block") == "state_machine":
             raise UserError(f"{file}: node '{node}' is in the file '{part}' includes ({spec['params']['file']}): "
                             f"add it from that file, --node {'/'.join(parts[depth + 1:])}")
-    entry = {"format": 1, "name": name, "block": spec["block"], "params": _plain(spec.get("params") or {}),
-             "from": f"{file}:{node}"}
+    base = file.parent
+    if "library" in spec:   # the entry it runs, whose includes are relative to the library folder
+        spec, base = get(spec["library"]), library_dir()
+    entry = {"format": 1, "name": name, "block": spec["block"], "params": _plain(spec.get("params") or {})}
     if "machine" in spec:
         entry["machine"] = _plain(spec["machine"])
-    _map_includes(entry, lambda included: str((file.parent / included).resolve()))
-    write_atomically(path, yaml.safe_dump(entry, sort_keys=False))
+    entry["from"] = f"{file}:{node}"
+    _map_includes(entry, lambda included: str((base / included).resolve()))
+    write_atomically(path, readable_yaml(entry))
     return path
+
+
+def show(name: str) -> str:
+    """An entry as YAML people read (short lists on one line), then the outcomes to wire when a
+    behavior runs it; BehaviorError when the entry does not check on its own."""
+    entry = get(name)
+    outcomes = ", ".join(o for o in entry_node(name).outcomes if o != "preempted")
+    return (f"{readable_yaml(entry)}# in a behavior: a node `library: {name}` with transitions for {outcomes} "
+            "(preempted goes up by itself)\n")
+
+
+class _Readable(yaml.SafeDumper):
+    """Block style for structure, flow style for short lists and mappings of plain values."""
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
+        super().increase_indent(flow, False)   # a list's items indented under its key, as behaviors write them
+
+
+def _flow(value: list | dict) -> bool:
+    """On one line: a list of plain values, or a mapping of plain values and such lists, that fits in
+    FLOW_WIDTH (a key frame, a waypoint, a block's few parameters)."""
+    def plain(item: Any) -> bool:
+        return not isinstance(item, (dict, list))
+
+    if isinstance(value, dict):
+        simple = all(plain(v) or isinstance(v, list) and all(map(plain, v)) for v in value.values())
+    else:
+        simple = all(map(plain, value))
+    return simple and len(yaml_text(value)) <= FLOW_WIDTH
+
+
+class _Root(dict):
+    """The top mapping of a file: always in block style."""
+
+
+_Readable.add_representer(list, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=_flow(v)))
+_Readable.add_representer(dict, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v, flow_style=_flow(v)))
+_Readable.add_representer(_Root, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v, flow_style=False))
+
+
+def readable_yaml(data: dict[str, Any]) -> str:
+    """`data` as YAML in the style behavior files are written: `right: [-30, -20, -90, ...]`."""
+    return yaml.dump(_Root(data), Dumper=_Readable, sort_keys=False, allow_unicode=True, width=FLOW_WIDTH)
 
 
 def as_behavior(name: str) -> str:
@@ -142,7 +199,9 @@ def as_behavior(name: str) -> str:
 
 
 def new_from_stub(file: Path, stub: str) -> Path:
-    """A new behavior file (never over an existing one) from a stub of behaviors/stubs/."""
+    """A new behavior file (never over an existing one) from a stub of behaviors/stubs/: the stub's
+    text with its name, description and includes changed, so its comments (and the line saying
+    where your own steps go) stay."""
     known = sorted(p.stem for p in STUBS_DIR.glob("*.yaml"))
     source = STUBS_DIR / f"{stub}.yaml"
     if not NAME.match(stub) or not os.path.lexists(source):
@@ -153,27 +212,60 @@ def new_from_stub(file: Path, stub: str) -> Path:
         raise err.at(f"stub '{stub}'") from None
     if os.path.lexists(file):
         raise UserError(f"{file} exists already: choose another name (nothing was written)")
-    load_behavior(source)   # its own includes checked like any behavior's
-    data = _plain(load(source))
-    data["name"] = file.stem
-    data["description"] = f"started from the {stub} stub"
+    load_behavior(source)   # its own includes checked like any behavior's: bounded, UTF-8 YAML
+    text = source.read_text(encoding="utf-8")
     # The stub's includes are relative to the stubs folder: keep them pointing there.
     target = file.resolve().parent
-    _map_includes(data, lambda included: os.path.relpath((STUBS_DIR / included).resolve(), target))
-    write_atomically(file, yaml.safe_dump(data, sort_keys=False))
+    edits = {"name": file.stem, "description": f"started from the {stub} stub"}
+    spans = {}   # by where the value starts: an alias repeats its anchor's node, to be edited once
+    for key, node in _scalars_to_edit(yaml.compose(text, Loader=yaml.SafeLoader)):
+        value = edits[key] if key in edits else os.path.relpath((STUBS_DIR / node.value).resolve(), target)
+        spans[node.start_mark.index] = (node.end_mark.index, yaml_text(value))
+    for begin, (end, value) in sorted(spans.items(), reverse=True):   # the last first: earlier offsets stay put
+        text = text[:begin] + value + text[end:]
+    write_atomically(file, text)
     return file
 
 
-def _map_includes(spec: dict[str, Any], change: Callable[[str], str]) -> None:
-    """Rewrites `params.file` of every state_machine in a state or behavior spec, at any depth."""
+def _scalars_to_edit(root: yaml.Node) -> Iterator[tuple[str, yaml.ScalarNode]]:
+    """In a behavior's composed YAML, ("name" | "description", value) and ("file", value) of every
+    state_machine's include, at any depth: the values to change in a copy of it. The composer's
+    marks are offsets in the text (the pure-Python composer: characters, not bytes)."""
+    def get(node: yaml.Node | None, key: str) -> yaml.Node | None:
+        if isinstance(node, yaml.MappingNode):
+            return next((v for k, v in node.value if isinstance(k, yaml.ScalarNode) and k.value == key), None)
+        return None
+
+    def states(machine: yaml.Node | None) -> Iterator[tuple[str, yaml.ScalarNode]]:
+        mapping = get(machine, "states")
+        for _, state in mapping.value if isinstance(mapping, yaml.MappingNode) else ():
+            block, include = get(state, "block"), get(get(state, "params"), "file")
+            if getattr(block, "value", None) == "state_machine" and isinstance(include, yaml.ScalarNode):
+                yield "file", include
+            yield from states(get(state, "machine"))
+
+    for key in ("name", "description"):
+        if isinstance(get(root, key), yaml.ScalarNode):
+            yield key, get(root, key)
+    yield from states(root)
+
+
+def _includes(spec: dict[str, Any]) -> Iterator[dict[str, Any]]:
+    """The `params` of every state_machine in a state or behavior spec, at any depth."""
     params = spec.get("params")
     if spec.get("block") == "state_machine" and isinstance(params, dict) and isinstance(params.get("file"), str):
-        params["file"] = change(params["file"])
+        yield params
     for holder in (spec, spec.get("machine")):
         states = holder.get("states") if isinstance(holder, dict) else None
         for state in states.values() if isinstance(states, dict) else ():
             if isinstance(state, dict):
-                _map_includes(state, change)
+                yield from _includes(state)
+
+
+def _map_includes(spec: dict[str, Any], change: Callable[[str], str]) -> None:
+    """Rewrites `params.file` of every state_machine in a state or behavior spec, at any depth."""
+    for params in _includes(spec):
+        params["file"] = change(params["file"])
 
 
 def _plain(value: Any) -> Any:
@@ -192,11 +284,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add.add_argument("name")
     add.add_argument("--from", dest="file", type=Path, required=True, help="the behavior file")
     add.add_argument("--node", required=True, help="the node's path in it, e.g. grasp or situate/refine")
-    add.set_defaults(func=lambda a: print(f"saved {add_from_behavior(a.name, a.file, a.node)}"))
+    add.add_argument("--force", action="store_true", help="replace an entry of that name")
+    add.set_defaults(func=lambda a: print(f"saved {add_from_behavior(a.name, a.file, a.node, a.force)}"))
     sub.add_parser("list", help="the saved nodes").set_defaults(func=_list)
-    show = sub.add_parser("show", help="a saved node")
-    show.add_argument("name")
-    show.set_defaults(func=lambda a: print(yaml.safe_dump(get(a.name), sort_keys=False), end=""))
+    show_cmd = sub.add_parser("show", help="a saved node, and the outcomes to wire when a behavior runs it")
+    show_cmd.add_argument("name")
+    show_cmd.set_defaults(func=lambda a: print(show(a.name), end=""))
     remove = sub.add_parser("remove", help="delete a saved node")
     remove.add_argument("name")
     remove.set_defaults(func=_remove)

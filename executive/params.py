@@ -16,10 +16,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
+import yaml
 from pydantic import BaseModel, Field, ValidationError, WrapValidator, create_model
 from pydantic.fields import FieldInfo
 
-from pr2_description import joint_limits
+from pr2_description import ARM_JOINTS, joint_limits
 from rosco.schema import FiniteFloat, StrictModel
 
 # unit written -> (SI unit, factor to SI)
@@ -116,14 +117,31 @@ class Param:
         return [{f.name: f.to_si(getattr(v, f.name)) for f in self.item} for v in value]
 
     def describe(self) -> str:
-        bits = [self.kind + (f" [{self.unit}]" if self.unit else "")]
+        """Its type, unit, range, choices and default, as `rosco blocks` shows them."""
+        if self.required:
+            given = "required"
+        else:
+            given = "optional" if self.default is None else f"default {yaml_text(self.default)}"
+        return f"{self.type_text()}, {given}"
+
+    def type_text(self) -> str:
+        """What a value must be: kind, unit, range, choices ("float [s], 0..3600")."""
+        unit = f" [{self.unit}]" if self.unit else ""
+        if self.kind == "joints":
+            bits = [f"{len(self.joints)} angles{unit}, {self.joints[0]} .. {self.joints[-1]}, each within its "
+                    "pr2.urdf limits"]
+        elif isinstance(self.item, tuple):
+            bits = [f"list of {self.each or 'item'}s"]
+        elif isinstance(self.item, Param):
+            bits = [f"list of {self.item.type_text()}"]
+        else:
+            bits = [self.kind + unit]
         if self.minimum is not None or self.maximum is not None:
             bits.append(f"{_num(self.minimum)}..{_num(self.maximum)}")
-        if self.joint or self.joints:
-            bits.append(f"pr2.urdf limits of {self.joint or self.joints[0] + ' .. ' + self.joints[-1]}")
+        if self.joint:
+            bits.append(f"pr2.urdf limits of {self.joint}")
         if self.choices:
             bits.append("|".join(self.choices))
-        bits.append("required" if self.required else f"default {self.default!r}")
         return ", ".join(bits)
 
     # --- the words of a problem --------------------------------------------------------------
@@ -153,9 +171,11 @@ class Param:
             unbounded = self.minimum is None and self.maximum is None
             if isinstance(value, float) and not math.isfinite(value) or unbounded:
                 return f"must be a finite number{in_unit}, got {as_written(value)}"
-            urdf = f" ({self.joint}'s limits in pr2.urdf)" if self.joint else ""
+            if self.joint:
+                return (f"{self.joint} {in_unit_of(value, self.unit)} is outside its limits {limits_text(self)} "
+                        "(pr2.urdf)")
             return (f"must be between {_num(self.minimum) or '-inf'} and {_num(self.maximum) or 'inf'}"
-                    f"{unit}{urdf}, got {_num(value)}")
+                    f"{unit}, got {_num(value)}")
         if self.kind == "bool":
             return f"must be true or false, got {as_written(value)}"
         if self.kind == "choice":
@@ -167,9 +187,12 @@ class Param:
         if self.kind == "frame":
             return f"must be a frame name, got {as_written(value)}"
         if self.kind == "joints":
-            count = f"{len(value)} angles" if isinstance(value, list) else as_written(value)
-            return (f"must be a list of {len(self.joints)} angles in {self.unit}, one per joint from "
-                    f"{self.joints[0]} to {self.joints[-1]}, got {count}")
+            group = _joint_group(self.joints) or f"'{self.name}'"
+            wanted = (f"{group}, which has {len(self.joints)} joints: {', '.join(self.joints)}; give one angle "
+                      f"in {self.unit} for each, in this order")
+            if isinstance(value, list):
+                return f"{len(value)} angle{'s' * (len(value) != 1)} for {wanted}"
+            return f"must be a list of angles for {wanted}; got {as_written(value)}"
         fields = f" of mappings with {', '.join(f.name for f in self.item)}" if isinstance(self.item, tuple) else ""
         return f"must be a list{fields}, got {as_written(value)}"
 
@@ -221,6 +244,11 @@ def as_written(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+def yaml_text(value: Any) -> str:
+    """A value as YAML writes it on one line: true, right, [bump], ''."""
+    return yaml.safe_dump([value], default_flow_style=True, width=math.inf).strip()[1:-1]
+
+
 def _in_unit(si: float, unit: str, inward: Callable[[float], int]) -> float | None:
     """A URDF limit in `unit` to URDF_DIGITS, rounded inward (ceil for a lower limit, floor for an
     upper one); 1e-6 of the last digit forgives the division (0.33 m / 0.01 is 33 cm, not 32.99)."""
@@ -228,6 +256,25 @@ def _in_unit(si: float, unit: str, inward: Callable[[float], int]) -> float | No
         return None
     scaled = si / UNITS[unit][1] * 10**URDF_DIGITS
     return inward(scaled + (1e-6 if inward is math.floor else -1e-6)) / 10**URDF_DIGITS
+
+
+def in_unit_of(value: float, unit: str) -> str:
+    """A value as people write it, with its unit: 90°, 33 cm."""
+    return f"{_num(value)}°" if unit == "deg" else f"{_num(value)} {unit}".rstrip()
+
+
+def limits_text(param: Param) -> str:
+    """A joint's range in the unit people write: -133°..0°, 0..33 cm, or continuous (no limits)."""
+    if param.minimum is None or param.maximum is None:
+        return "continuous"
+    if param.unit == "deg":
+        return f"{in_unit_of(param.minimum, 'deg')}..{in_unit_of(param.maximum, 'deg')}"
+    return f"{_num(param.minimum)}..{in_unit_of(param.maximum, param.unit)}"
+
+
+def _joint_group(joints: tuple[str, ...]) -> str:
+    """What a list of joints moves, in words ("the right arm"), or "" when it is not one arm."""
+    return next((f"the {side} arm" for side, names in ARM_JOINTS.items() if list(joints) == names), "")
 
 
 def _num(value: float | None) -> str:

@@ -1,9 +1,10 @@
 """The models of behavior files, built from the blocks' declarations, and their JSON Schema.
 
 A behavior file is a BehaviorFile: a Machine (start, outcomes, states) with a format, a name
-and a description. A state is a discriminated union on `block`: each block's state model
-holds its `params` model, made of its Params' fields (executive.params), and a container's
-state holds a child Machine, so the models are recursive. `rosco blocks --schema` prints
+and a description. A state is a union tagged by its `block` (or `library`, a LibraryState:
+a saved entry of the states library run as the node): each block's state model holds its
+`params` model, made of its Params' fields (executive.params), and a container's state holds
+a child Machine, so the models are recursive. `rosco blocks --schema` prints
 `behavior_schema()`, the JSON Schema of these models, so the schema and the validator are one.
 
 executive.behavior validates a file through these models one state at a time (`ONE_LEVEL` in
@@ -16,9 +17,11 @@ from __future__ import annotations
 from functools import cache
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import ConfigDict, Field, ValidationError, ValidationInfo, WrapValidator, create_model, model_validator
+from pydantic import (ConfigDict, Discriminator, Field, Tag, ValidationError, ValidationInfo, WrapValidator,
+                      create_model, model_validator)
 
 from executive.blocks import Block, registry
+from executive.confine import ENTRY_NAME
 from executive.params import as_written, camel_case, did_you_mean, reworded
 from rosco.schema import StrictModel, json_schema
 
@@ -60,6 +63,26 @@ class BehaviorFile(Machine):
         description=f"the version of the file format: {FORMAT}, the one this executive reads")
     name: str = Field(min_length=1, description="the behavior's name")
     description: str = Field("", description="what the behavior does")
+
+
+def _entry_name_in_words(value: Any, handler: Any) -> Any:
+    try:
+        return handler(value)
+    except ValidationError:
+        raise ValueError(f"must name a library entry (a letter, then letters, digits, _ and -), got "
+                         f"{as_written(value)}; see `rosco library list`") from None
+
+
+class LibraryState(StrictModel):
+    """A state that runs a saved entry of the states library: its block, parameters and child
+    machine as saved; the behavior gives only where its outcomes go."""
+
+    library: Annotated[str, Field(pattern=ENTRY_NAME.pattern), WrapValidator(_entry_name_in_words)] = Field(
+        description="the name of the library entry to run here, as `rosco library list` shows it")
+    description: str = Field("", description="what this state is for")
+    transitions: dict[str, str] = Field(default_factory=dict, description=(
+        "where each outcome of the entry goes: a state of this machine or one of its outcomes "
+        "(`rosco library show NAME` lists the entry's outcomes)"))
 
 
 class BlockParams(StrictModel):
@@ -124,16 +147,25 @@ def product_blocks() -> dict[str, type[Block]]:
     return {name: block for name, block in sorted(registry().items()) if not name.startswith("test_")}
 
 
+def _state_tag(value: Any) -> str | None:
+    """Which arm of the state union `value` is: its block's name, or "library" for a library node."""
+    if isinstance(value, dict):
+        return value.get("block") if "block" in value or "library" not in value else "library"
+    return getattr(value, "block", "library")
+
+
 @cache
 def models() -> type[BehaviorFile]:
-    """The file model, completed with the union of every product block's state (built once)."""
-    arms = tuple(state_model(block) for block in product_blocks().values())
-    state = Annotated[Union[arms], Field(discriminator="block"), WrapValidator(_state_as_written)]  # noqa: UP007
+    """The file model, completed with the union of every product block's state and the library
+    node (built once)."""
+    arms = (*(Annotated[state_model(block), Tag(name)] for name, block in product_blocks().items()),
+            Annotated[LibraryState, Tag("library")])
+    state = Annotated[Union[arms], Discriminator(_state_tag), WrapValidator(_state_as_written)]  # noqa: UP007
     namespace = {"State": state}
     Machine.model_rebuild(_types_namespace=namespace)
     BehaviorFile.model_rebuild(_types_namespace=namespace)
-    for arm in arms:
-        arm.model_rebuild()
+    for block in product_blocks().values():
+        state_model(block).model_rebuild()
     return BehaviorFile
 
 
@@ -142,5 +174,5 @@ def behavior_schema() -> dict[str, Any]:
     return json_schema(models())
 
 
-__all__ = ["DEFAULT_OUTCOMES", "FORMAT", "ONE_LEVEL", "BehaviorFile", "BlockParams", "Machine", "behavior_schema",
-           "models", "params_model", "product_blocks", "state_model"]
+__all__ = ["DEFAULT_OUTCOMES", "FORMAT", "ONE_LEVEL", "BehaviorFile", "BlockParams", "LibraryState", "Machine",
+           "behavior_schema", "models", "params_model", "product_blocks", "state_model"]

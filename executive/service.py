@@ -103,15 +103,14 @@ class ExecutiveService:
 
     def _bind_task_frame(self, name: str, home: str) -> str | None:
         """task_frame := the deployment's tag pose composed with its offset (thesis 2.3)."""
-        from homes.deployments import DeploymentError, DeploymentStore
+        from homes.deployments import DeploymentError, DeploymentStore, tag_not_in_view
 
         try:
             deployment = DeploymentStore(home).get(name)
         except DeploymentError as err:
             return str(err)
         if not self.services.look_for_tag(deployment.tag_id, TAG_SEARCH_S, threading.Event()):
-            return (f"deployment '{name}': tag {deployment.tag_id} is not in view: place the robot so its "
-                    "head camera sees the tag")
+            return tag_not_in_view(deployment, home)
         self.services.set_frame("task_frame", deployment.tag_frame, deployment.offset.transform())
         return None
 

@@ -72,6 +72,21 @@ class OccupancyMap:
         """What the planner treats as solid: obstacles and everything outside the home."""
         return self.obstacle | ~self.known
 
+    def clearance(self, x: float, y: float) -> float:
+        """Metres from (x, y) to the nearest blocked cell (0 in one, or off the map): whether a
+        base of that half-width fits there."""
+        cell = self.to_cell(np.array([x, y]))
+        blocked = self.blocked()
+        if not self.inside(cell) or blocked[cell[0], cell[1]]:
+            return 0.0
+        rows, cols = np.nonzero(blocked)
+        if not len(rows):
+            return float("inf")
+        centres = self.to_world(np.stack([rows, cols], axis=1))
+        # To the nearest edge of a blocked cell, not its centre.
+        gaps = np.maximum(np.abs(centres - np.array([x, y])) - self.resolution / 2, 0.0)
+        return float(np.min(np.hypot(gaps[:, 0], gaps[:, 1])))
+
     def laser_free(self, min_area_m2: float = 0.5) -> np.ndarray:
         """Where the laser's beams can travel: the rooms, not the outside or the insides of things.
 

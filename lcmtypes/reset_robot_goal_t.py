@@ -9,15 +9,19 @@ import struct
 
 class reset_robot_goal_t(object):
     """
-    Put the robot at a start pose (experiments only): the home's default start,
-    or a random collision-free pose in `room` drawn with `seed`.
+    Put the robot at a start pose (experiments, `rosco sim place`): the home's
+    default start, a random collision-free pose in `room` drawn with `seed`, or
+    `start_pose` as --start-pose takes it (a pose the home names, or
+    "x,y,yaw_deg"; the head as at a start there). A random reset restarts
+    odometry from zero; a start_pose one leaves it running (a robot carried
+    elsewhere: its wheels saw nothing), so the base is told with an initial pose.
     """
 
-    __slots__ = ["room", "random", "seed"]
+    __slots__ = ["room", "random", "seed", "start_pose"]
 
-    __typenames__ = ["string", "boolean", "int64_t"]
+    __typenames__ = ["string", "boolean", "int64_t", "string"]
 
-    __dimensions__ = [None, None, None]
+    __dimensions__ = [None, None, None, None]
 
     def __init__(self):
         self.room = ""
@@ -26,6 +30,8 @@ class reset_robot_goal_t(object):
         """ LCM Type: boolean """
         self.seed = 0
         """ LCM Type: int64_t """
+        self.start_pose = ""
+        """ LCM Type: string """
 
     def encode(self):
         buf = BytesIO()
@@ -39,6 +45,10 @@ class reset_robot_goal_t(object):
         buf.write(__room_encoded)
         buf.write(b"\0")
         buf.write(struct.pack(">bq", self.random, self.seed))
+        __start_pose_encoded = self.start_pose.encode('utf-8')
+        buf.write(struct.pack('>I', len(__start_pose_encoded)+1))
+        buf.write(__start_pose_encoded)
+        buf.write(b"\0")
 
     @staticmethod
     def decode(data: bytes):
@@ -57,12 +67,14 @@ class reset_robot_goal_t(object):
         self.room = buf.read(__room_len)[:-1].decode('utf-8', 'replace')
         self.random = bool(struct.unpack('b', buf.read(1))[0])
         self.seed = struct.unpack(">q", buf.read(8))[0]
+        __start_pose_len = struct.unpack('>I', buf.read(4))[0]
+        self.start_pose = buf.read(__start_pose_len)[:-1].decode('utf-8', 'replace')
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if reset_robot_goal_t in parents: return 0
-        tmphash = (0xa56addc9fcb9f1dc) & 0xffffffffffffffff
+        tmphash = (0xa07f8a96d6c22588) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

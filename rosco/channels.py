@@ -177,7 +177,7 @@ TOPICS: tuple[Channel, ...] = (
     Channel("clock", lcmtypes.sim_clock_t, "sim_bridge", CLOCK_HZ, ("every process",),
             "sim time; every process's clock follows it when present"),
     Channel("joint_states", lcmtypes.joint_state_t, "sim_bridge", JOINT_STATES_HZ,
-            ("arm", "robot_state"),
+            ("arm", "robot_state", "gripper"),
             "every joint of the PR2 (arms, torso, head, fingers) and the gripper gaps "
             "(the base listens only as a navigate goal starts: are the arms tucked?)",
             STREAM_PORTS["joint_states"]),
@@ -200,7 +200,7 @@ TOPICS: tuple[Channel, ...] = (
     Channel("tf", lcmtypes.tf_t, "robot_state, base, perception, executive", 50.0,
             ("arm", "base", "perception", "executive", "rosco frames"),
             "frame tree edges: robot links, odom -> base_footprint, map -> odom, named frames"),
-    Channel("joint_command", lcmtypes.joint_command_t, "arm", None, ("sim_bridge",),
+    Channel("joint_command", lcmtypes.joint_command_t, "arm", None, ("sim_bridge", "gripper"),
             "position targets with velocity and maximum effort, any arm/torso/head joints"),
     Channel("base/cmd_vel", lcmtypes.twist_t, "base", None, ("sim_bridge",),
             "base velocity in the base frame; stops after 0.2 s without a command"),

@@ -13,7 +13,9 @@ line each: `FILE:LINE: PLACE: field 'FIELD': what is wrong; what to do`.
 - PLACE comes from `place(loc)`, asked about the path's prefixes, deepest first, and
   answering None for a prefix that is no place: e.g. ('states', 'open_drawer', 'machine',
   'states', 'grasp') -> "state 'open_drawer/grasp'". FIELD is the rest of the path
-  (`params.seconds`, `args[2]`); without `place`, the whole path (`processes[0].name`).
+  (`params.seconds`, `args[2]`); without `place`, the whole path (`processes[1].name`). A list's
+  items are numbered from 1, as people count them and as every message says ("key frame 1",
+  "item 1"): `processes[1]` is the first process.
 
 Models derive from StrictModel: unknown keys are errors with a did-you-mean; no type coercion
 (a quoted "yes" is not true, "10" is not 10; an int is a float); no .nan / .inf in any float
@@ -208,7 +210,7 @@ class _Spot:
                 self.field_at, self.owner, self.info = len(self.kept), model, fields[part]
                 model = _inner_model(fields[part].annotation)
             self.kept.append(part)
-            self.steps.append(f"[{part}]" if isinstance(node, list) else str(part))
+            self.steps.append(f"[{part + 1}]" if isinstance(node, list) else str(part))  # counted from 1
             if present:
                 self.line = _line(node, part, self.line)
                 node = node[part]

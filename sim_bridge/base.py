@@ -84,8 +84,10 @@ class HolonomicBase:
         self._command = np.array([vx, vy, wz], dtype=float)
         self._command_time = sim_time
 
-    def teleport(self, pose: Pose2D) -> None:
-        """Experiments only: a new start pose; odometry starts again from zero."""
+    def teleport(self, pose: Pose2D, restart_odometry: bool = True) -> None:
+        """Experiments and `rosco sim place`: the base is put at `pose`. Odometry starts again
+        from zero (a new start), or runs on where it was (the robot was carried: its wheels
+        saw nothing, so only the localizer can tell, from an initial pose and the laser)."""
         p.resetBasePositionAndOrientation(self.body, [pose.x, pose.y, 0.0], pose.quat(),
                                           physicsClientId=self.client)
         p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
@@ -94,7 +96,8 @@ class HolonomicBase:
                            physicsClientId=self.client)
         self.velocity[:] = 0.0
         self._command[:] = 0.0
-        self.odom = Pose2D()
+        if restart_odometry:
+            self.odom = Pose2D()
         self._target = self._last_true = pose
         self._parked = False
 

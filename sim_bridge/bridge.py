@@ -194,12 +194,14 @@ class SimBridge:
         """The home's default start, one of its named poses, or "x,y,yaw_deg"."""
         return Pose2D(*self.home.site.start_pose(given, f"--start-pose {given!r}"))
 
-    def _point_head(self, start_pose: str | None) -> None:
-        """A named start pose may give head_deg [pan, tilt]: the head turned to see its tag."""
+    def _point_head(self, start_pose: str | None, otherwise_deg: list[float] | None = None) -> None:
+        """A named start pose may give head_deg [pan, tilt]: the head turned to see its tag; else
+        `otherwise_deg` if given (a placed robot's head is put as a start there would have it)."""
         named = self.home.site.robot_start.poses.get(start_pose or "")
-        if named is None or named.head_deg is None:
+        head_deg = named.head_deg if named is not None and named.head_deg is not None else otherwise_deg
+        if head_deg is None:
             return
-        angles = [math.radians(v) for v in named.head_deg]
+        angles = [math.radians(v) for v in head_deg]
         for joint, value in zip(HEAD_JOINTS, angles, strict=True):
             p.resetJointState(self.pr2.body_id, self.pr2.joint_index[joint], value, physicsClientId=self.client)
         self.servos.command(list(HEAD_JOINTS), angles, [0.0, 0.0], [0.0, 0.0])
@@ -258,7 +260,8 @@ class SimBridge:
         self._servers = [
             ActionServer(bus, clock, SNAPSHOT, self._execute_snapshot, validate=_validate_snapshot,
                          policy="queue").start(),
-            ActionServer(bus, clock, RESET_ROBOT, self._execute_reset, policy="queue").start(),
+            ActionServer(bus, clock, RESET_ROBOT, self._execute_reset, validate=self._reset_problem,
+                         policy="queue").start(),
         ]
 
     def _queue_checked(self, problem: Callable[[Any], str | None],
@@ -281,7 +284,7 @@ class SimBridge:
         if self.run_stopped:
             return
         unknown = self.servos.command(list(msg.name), list(msg.position), list(msg.velocity),
-                                      list(msg.max_effort))
+                                      list(msg.max_effort), age=self.sim_time - msg.header.utime / 1e6)
         if unknown:
             log.warning("joint_command names joints the bridge does not servo: %s", ", ".join(unknown))
 
@@ -314,11 +317,24 @@ class SimBridge:
         goal: snapshot_goal_t = handle.goal
         return self.call_in_physics_thread(lambda: self.snapshot(goal.camera, goal.with_depth))
 
+    def _reset_problem(self, goal: reset_robot_goal_t) -> str | None:
+        """A start_pose that names no pose of the home and is no "x,y,yaw_deg" is refused."""
+        try:
+            if goal.start_pose:
+                self.home.site.start_pose(goal.start_pose, f"start_pose {goal.start_pose!r}")
+        except UserError as err:
+            return str(err)
+        return None
+
     def _execute_reset(self, handle: ServerGoalHandle) -> reset_robot_result_t:
         goal: reset_robot_goal_t = handle.goal
 
         def reset() -> reset_robot_result_t:
-            if goal.random:
+            if goal.start_pose:      # carried there: odometry runs on, the head as at a start there
+                pose = Pose2D(*self.home.site.start_pose(goal.start_pose, "start_pose"))
+                self.base.teleport(pose, restart_odometry=False)
+                self._point_head(goal.start_pose, otherwise_deg=[0.0, 0.0])
+            elif goal.random:
                 pose = self.random_start(goal.room, goal.seed)
             else:
                 pose = self.start_pose
@@ -340,7 +356,7 @@ class SimBridge:
         while self._inbox:
             self._inbox.popleft()()
         halted = self.run_stopped
-        self.servos.step(halted)
+        self.servos.step(halted, self.dt)
         for gripper in self.grippers.values():
             gripper.update_hand_over(self.sim_time)
             gripper.step()

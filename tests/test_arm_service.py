@@ -26,7 +26,13 @@ from rosco.clock import Clock
 from rosco.frames import Transform, TransformBuffer
 from services.arm.client import ArmClient
 from services.arm.motion import JointArbiter
-from services.arm.trajectory import GoalError, key_frame_matrix, spline_path, velocity_problem
+from services.arm.trajectory import (
+    MAX_ACCELERATION,
+    GoalError,
+    key_frame_matrix,
+    key_frame_path,
+    timing_problem,
+)
 from services.arm.tuck import plan
 from services.robot_io import arm_state
 from services.robot_state import RobotModel
@@ -55,21 +61,46 @@ def test_tuck_plan_follows_the_pr2_ordering():
 
 def test_key_frames_are_checked_by_index_and_joint():
     current = {name: 0.0 for name in LEFT} | {"l_elbow_flex_joint": -1.0}
-    with pytest.raises(GoalError, match=r"key frame 1: l_elbow_flex_joint = 0.3 rad is outside"):
+    with pytest.raises(GoalError, match=r"key frame 2: l_elbow_flex_joint = 0.3 rad is outside"):
         key_frame_matrix([(1.0, {"l_elbow_flex_joint": -0.5}), (2.0, {"l_elbow_flex_joint": 0.3})],
                          current, LIMITS, LEFT)
-    with pytest.raises(GoalError, match=r"key frame 0: unknown joint 'l_elbow_joint'; did you mean"):
+    with pytest.raises(GoalError, match=r"key frame 1: unknown joint 'l_elbow_joint'; did you mean"):
         key_frame_matrix([(1.0, {"l_elbow_joint": -0.5})], current, LIMITS, LEFT)
-    with pytest.raises(GoalError, match=r"key frame 1: time_from_start 1 s must be after key frame 0"):
+    with pytest.raises(GoalError, match=r"key frame 2: time_from_start 1 s must be after key frame 1"):
         key_frame_matrix([(1.0, {"l_elbow_flex_joint": -0.5}), (1.0, {"l_elbow_flex_joint": -0.6})],
                          current, LIMITS, LEFT)
     names, times, rows = key_frame_matrix([(1.0, {"l_elbow_flex_joint": -0.5}),
                                            (1.2, {"l_shoulder_pan_joint": 1.5})], current, LIMITS, LEFT)
-    path = spline_path(names, np.array([current[n] for n in names]), times, rows)
-    problem = velocity_problem(path, LIMITS)
-    assert problem and problem.startswith("key frame 1: l_shoulder_pan_joint would need")
-    # The elbow holds between key frames 0 and 1 (no overshoot of a spline through them).
+    path = key_frame_path(names, np.array([current[n] for n in names]), times, rows, LIMITS)
+    problem = timing_problem(path)
+    assert problem and problem.startswith("key frame 2: the joints need"), problem
+    # The elbow holds between key frames 1 and 2 (no overshoot of a path through them).
     assert np.allclose([path.position(t)[0] for t in np.linspace(1.0, 1.2, 5)], -0.5)
+
+
+def test_key_frame_paths_pass_each_key_frame_on_time_within_velocity_and_acceleration_limits():
+    """ruckig times every stretch: the asked times are kept, and no joint passes its velocity or
+    acceleration limit (the old spline's acceleration jumped at every knot)."""
+    names = ["r_shoulder_pan_joint", "r_elbow_flex_joint"]
+    frames = np.radians([[-30, -90], [-60, -60], [-30, -90], [-60, -60]])
+    times = [2.0, 2.8, 3.6, 4.4]
+    path = key_frame_path(names, np.radians([0.0, -30.0]), times, frames, LIMITS)
+    assert timing_problem(path) is None
+    for t, frame in zip(times, frames):
+        assert np.allclose(path.position(t), frame, atol=1e-6)
+    ts = np.linspace(0.0, path.duration, 4001)
+    velocities = np.array([path.velocity(t) for t in ts])
+    accelerations = np.diff(velocities, axis=0) / np.diff(ts)[:, None]
+    assert np.all(np.abs(velocities) <= [LIMITS[n].velocity for n in names])
+    assert np.abs(accelerations).max() <= MAX_ACCELERATION * 1.01
+    assert np.allclose(path.velocity(0.0), 0.0) and np.allclose(path.velocity(path.duration), 0.0)
+    # Stopping at each key frame: straight lines in joint space (what safe_move checks).
+    stops = key_frame_path(names, np.zeros(2), [1.5, 3.0], np.array([[0.5, -0.5], [0.2, -0.2]]), LIMITS,
+                           stop_at_key_frames=True)
+    for t in np.linspace(0.0, 1.5, 20):
+        q = stops.position(t)
+        assert abs(q[0] + q[1]) < 1e-6          # on the line from (0, 0) to (0.5, -0.5)
+    assert np.allclose(stops.velocity(1.5), 0.0, atol=1e-6)
 
 
 @pytest.mark.parametrize("resting_tilt", [0.0, -1e-9, 1e-9])
@@ -242,10 +273,11 @@ def test_goals_outside_limits_or_in_unknown_frames_are_refused_clearly(pr2):
     outside = pr2.arm.move_joints([(1.0, {"l_elbow_flex_joint": -1.0}), (2.0, {"l_elbow_flex_joint": 0.4})],
                                   timeout=10)
     assert outside.status is GoalStatus.REJECTED
-    assert "key frame 1: l_elbow_flex_joint = 0.4 rad is outside its limits" in outside.text
+    assert "key frame 2: l_elbow_flex_joint = 0.4 rad is outside its limits" in outside.text
     too_fast = pr2.arm.move_joints([(0.2, {"r_shoulder_pan_joint": -2.0})], timeout=10)
     assert too_fast.status is GoalStatus.REJECTED
-    assert too_fast.text.startswith("key frame 0: r_shoulder_pan_joint would need")
+    assert too_fast.text.startswith("key frame 1: the joints need"), too_fast.text
+    assert "allow at least" in too_fast.text
     line = pr2.arm.line_to("left", (0.5, 0.2, 1.0), frame="l_gripper_tool_frme", timeout=10)
     assert line.status is GoalStatus.REJECTED
     assert "unknown frame 'l_gripper_tool_frme'; did you mean 'l_gripper_tool_frame'" in line.text

@@ -88,28 +88,34 @@ CASES = [
         "wave:", "  block: joint_sequence", "  params:", "    key_frames:",
         "      - {right: [-30, -20, -90, -90, 0, -20, 0], time: 2.0}",
         "      - {right: [-30, -20, -90, 90, 0, -20, 0], time: 1.0}", f"  {WIRED}"),
-         "{file}:16: state 'watch/wave': field 'params.key_frames[1].right[3]': key frame 2: must be between -133 "
-         "and 0 deg (r_elbow_flex_joint's limits in pr2.urdf), got 90"),
+         "{file}:16: state 'watch/wave': field 'params.key_frames[2].right[4]': key frame 2: r_elbow_flex_joint 90° "
+         "is outside its limits -133°..0° (pr2.urdf)"),
     Case("six_angle_key_frame", behavior("  wave:", "    block: joint_sequence", KEY_FRAMES.rstrip("\n"),
                                          "        - {left: [10, 0, 0, -90, 0, -20], time: 2.0}", f"    {WIRED}"),
-         "{file}:9: state 'wave': field 'params.key_frames[0].left': key frame 1: must be a list of 7 angles in "
-         "deg, one per joint from l_shoulder_pan_joint to l_wrist_roll_joint, got 6 angles"),
+         "{file}:9: state 'wave': field 'params.key_frames[1].left': key frame 1: 6 angles for the left arm, which "
+         "has 7 joints: l_shoulder_pan_joint, l_shoulder_lift_joint, l_upper_arm_roll_joint, l_elbow_flex_joint, "
+         "l_forearm_roll_joint, l_wrist_flex_joint, l_wrist_roll_joint; give one angle in deg for each, in this order"),
     Case("safe_move_beyond_a_limit", behavior("  reach:", "    block: safe_move",
                                               "    params: {left: [140, 0, 0, -90, 0, -20, 0]}", f"    {WIRED}"),
-         "{file}:7: state 'reach': field 'params.left[0]': must be between -40.94 and 130.94 deg "
-         "(l_shoulder_pan_joint's limits in pr2.urdf), got 140"),
+         "{file}:7: state 'reach': field 'params.left[1]': l_shoulder_pan_joint 140° is outside its limits "
+         "-40.94°..130.94° (pr2.urdf)"),
     Case("head_beyond_its_tilt", behavior("  look:", "    block: move_head",
                                           "    params: {key_frames: [{pan: 30, tilt: 85}]}", f"    {WIRED}"),
-         "{file}:7: state 'look': field 'params.key_frames[0].tilt': key frame 1: must be between -26.99 and 79.99 deg "
-         "(head_tilt_joint's limits in pr2.urdf), got 85"),
+         "{file}:7: state 'look': field 'params.key_frames[1].tilt': key frame 1: head_tilt_joint 85° is outside its "
+         "limits -26.99°..79.99° (pr2.urdf)"),
     Case("torso_beyond_its_travel", behavior("  lift:", "    block: spine", "    params: {height: 35}", f"    {WIRED}"),
-         "{file}:7: state 'lift': field 'params.height': must be between 0 and 33 cm (torso_lift_joint's limits "
-         "in pr2.urdf), got 35"),
+         "{file}:7: state 'lift': field 'params.height': torso_lift_joint 35 cm is outside its limits 0..33 cm "
+         "(pr2.urdf)"),
+    Case("duplicate_in_a_key_frame", behavior("  wave:", "    block: joint_sequence", KEY_FRAMES.rstrip("\n"),
+                                              "        - {right: [-30, -20, -90, -90, 0, -20, 0]}",
+                                              "        - {right: [-30, -20, -90, -90, 0, -20, 0], time: 1,",
+                                              "           time: 2}", f"    {WIRED}"),
+         "{file}:11: state 'wave': field 'params.key_frames[2].time': given twice (lines 10 and 11); keep only one"),
     Case("nan", in_container(f"nap: {{block: sleep, params: {{seconds: .nan}}, {WIRED}}}"),
          "{file}:11: state 'watch/nap': field 'params.seconds': must be a finite number in s, got .nan"),
     Case("inf", behavior("  wave:", "    block: joint_sequence", KEY_FRAMES.rstrip("\n"),
                          "        - {right: [-30, -20, -90, -90, 0, -20, .inf]}", f"    {WIRED}"),
-         "{file}:9: state 'wave': field 'params.key_frames[0].right[6]': key frame 1: must be a finite number in "
+         "{file}:9: state 'wave': field 'params.key_frames[1].right[7]': key frame 1: must be a finite number in "
          "deg, got .inf"),
     Case("three_megabytes", three_megabytes(),
          "{file}:1: the file is 3.0 MB, more than the 2 MB a YAML file may have; split it, or keep bulk data in "

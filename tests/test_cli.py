@@ -26,3 +26,42 @@ def test_a_backbone_command_loads_no_part_above_the_backbone():
     assert loaded_parts(["channels", "--json"]) == "[]"
     assert loaded_parts(["validate", "x.yaml"]) == "['executive']"
     assert loaded_parts(["--help"]) == "['app', 'benchmarks', 'executive', 'services']"
+
+
+def rosco(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rosco.cli", *args], capture_output=True, text=True, timeout=60)
+
+
+def test_rosco_blocks_name_shows_one_block_with_its_joints_in_order_and_their_limits():
+    shown = rosco("blocks", "joint_sequence")
+    assert shown.returncode == 0, shown.stderr
+    lines = shown.stdout.splitlines()
+    assert lines[0].startswith("joint_sequence: Moves one or both arms") and lines[1] == \
+        "outcomes: succeeded, aborted, preempted"
+    assert "  key_frames: list of key frames, required - the key frames" in lines
+    assert "    each key frame has:" in lines
+    right = lines.index(next(line for line in lines if line.startswith("      right: 7 angles [deg]")))
+    assert [line.split()[:2] for line in lines[right + 2:right + 9]] == [
+        [str(n), j] for n, j in enumerate(["r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
+                                           "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint",
+                                           "r_wrist_roll_joint"], start=1)]
+    assert lines[right + 5].split()[2] == "-133°..0°" and lines[right + 8].split()[2] == "continuous"
+    assert "      time: float [s], 0.1..120, default 3.0 - seconds from the previous key frame" in lines
+
+
+def test_rosco_blocks_tuck_shows_the_presets_it_moves_to():
+    lines = rosco("blocks", "tuck").stdout.splitlines()
+    assert "poses it moves to (pr2_description's presets):" in lines
+    header = next(line for line in lines if "left: true" in line)
+    assert header.split()[-4:] == ["left:", "true", "left:", "false"]
+    elbow = next(line for line in lines if "l_elbow_flex_joint" in line).split()
+    assert elbow[2:] == ["-133°..0°", "-96.5°", "-117.5°"]   # tucked, untucked: -1.683, -2.05 rad
+
+
+def test_rosco_blocks_says_which_block_was_meant():
+    wrong = rosco("blocks", "joint_sequnce")
+    assert (wrong.returncode, wrong.stdout) == (2, "")
+    assert wrong.stderr == "rosco blocks: error: unknown block 'joint_sequnce'; did you mean 'joint_sequence'?\n"
+    assert "see `rosco blocks` for the list" in rosco("blocks", "xyzzy").stderr
+    listed = rosco("blocks").stdout
+    assert "      each key frame: right: 7 angles [deg], r_shoulder_pan_joint .. r_wrist_roll_joint" in listed

@@ -101,8 +101,7 @@ def test_deployments_survive_a_restart(capsys):
     record = json.loads(shown.stdout)
     assert record["tag"] == 2 and record["offset"] == {"xyz": [0.1, -0.2, 0.3], "rpy_deg": [0.0, 90.0, 0.0]}
     assert record["note"] == "spoons" and record["frame"] == "task_kitchen_drawer" and not record["behavior_found"]
-    assert rosco(["deploy", "adjust", "kitchen_drawer", "--dz", "-0.05"]) == 0
-    capsys.readouterr()
+    DeploymentStore("default").adjust("kitchen_drawer", (0.0, 0.0, -0.05), (0.0, 0.0, 0.0))   # its own axes
     assert rosco(["deploy", "list", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)
     drawer = next(d for d in listed if d["name"] == "kitchen_drawer")
@@ -163,8 +162,8 @@ def test_an_import_is_all_or_none(tmp_path: Path):
         store.import_file(bad)
     # Every problem of the file at once, each with its line and field; unknown keys too.
     assert str(refused.value).splitlines() == [
-        f"{bad}:5: deployments[2]: field 'offset.rpy_deg[1]': must be a number, got 'x'",
-        f"{bad}:6: deployments[3]: field 'offest': unknown field; did you mean 'offset'?"]
+        f"{bad}:5: deployments[3]: field 'offset.rpy_deg[2]': must be a number, got 'x'",
+        f"{bad}:6: deployments[4]: field 'offest': unknown field; did you mean 'offset'?"]
     assert not {"a", "b"} & {d.name for d in store.list()}
     good = tmp_path / "good.yaml"
     good.write_text("format: 1\ndeployments:\n  - {name: a, behavior: behaviors/a.yaml, tag: 1}\n"
@@ -186,7 +185,7 @@ def test_an_import_is_all_or_none(tmp_path: Path):
     (["deploy", "add", "x", "--behavior", "b.txt", "--tag", "1", "--allow-missing"], "is not a .yaml file"),
     (["deploy", "add", "2x", "--behavior", "b.yaml", "--tag", "1", "--allow-missing"], "deployment name '2x' is not"),
     (["deploy", "add", "fridge", "--behavior", "b.yaml", "--tag", "1", "--allow-missing"], "already exists"),
-    (["deploy", "adjust", "fridge", "--dx", "25"], "offset z=25.753 m is more than 3 m from the tag"),
+    (["deploy", "adjust", "fridge", "--dx", "25"], "offset z=-24.247 m is more than 3 m from the tag"),
     (["deploy", "adjust", "fridge"], "nothing to adjust"),
     (["deploy", "adjust", "fridge", "--dyaw", "nan"], "--dyaw: 'nan' is not a finite number"),
     (["deploy", "remove", "fridg"], "did you mean 'fridge'"),

@@ -112,6 +112,43 @@ states:
     assert ex.nodes["sub"].outcome == "failed" and ex.nodes["sub/x"].outcome == "other"
 
 
+def test_library_nodes_run_their_saved_block_and_machine(tmp_path, services):
+    """Entries saved from one behavior, run by name in another: the saved parameters and child."""
+    from executive import library
+
+    source = behavior(tmp_path, """
+format: 1
+name: source
+start: watch
+states:
+  watch:
+    block: test_event
+    params: {after: 60}
+    transitions: {succeeded: odd, aborted: aborted, detected_event: aborted}
+    machine:
+      start: work
+      outcomes: [succeeded, aborted]
+      states:
+        work: {block: test_outcome, params: {outcome: aborted}, transitions: {succeeded: succeeded, other: aborted, aborted: aborted, timed_out: aborted}}
+  odd: {block: test_outcome, params: {outcome: other}, transitions: {succeeded: succeeded, other: succeeded, aborted: aborted, timed_out: aborted}}
+""", "source.yaml")
+    library.add_from_behavior("failing_watch", source, "watch")
+    library.add_from_behavior("odd_one", source, "odd")
+    path = behavior(tmp_path, """
+format: 1
+name: reuse
+start: first
+outcomes: [succeeded, aborted, odd_end]
+states:
+  first: {library: failing_watch, transitions: {succeeded: aborted, aborted: second, detected_event: aborted}}
+  second: {library: odd_one, transitions: {succeeded: aborted, other: odd_end, aborted: aborted, timed_out: aborted}}
+""")
+    ex = run(path, services)
+    assert ex.outcome == "odd_end"
+    assert [(p, n.outcome) for p, n in ex.nodes.items()] == [("first", "aborted"), ("first/work", "aborted"),
+                                                             ("second", "other")]
+
+
 def test_stop_from_deep_inside_preempts_every_level(tmp_path, services):
     path = behavior(tmp_path, """
 format: 1
@@ -265,7 +302,8 @@ scalars = st.one_of(st.none(), st.booleans(), st.integers(-10, 10), st.floats(al
 documents = st.recursive(scalars, lambda inner: st.one_of(
     st.lists(inner, max_size=4),
     st.dictionaries(st.sampled_from(["format", "name", "start", "states", "outcomes", "block", "params",
-                                     "transitions", "machine", "a", "b", "seconds", "file"]), inner, max_size=5)),
+                                     "transitions", "machine", "library", "a", "b", "seconds", "file"]), inner,
+                    max_size=5)),
     max_leaves=25)
 
 

@@ -169,6 +169,27 @@ def test_every_problem_is_reported_in_file_order(tmp_path: Path) -> None:
     assert lines == ["5", "7", "8"]
 
 
+def test_items_are_counted_from_one(tmp_path: Path) -> None:
+    """The first process is process #1 and the first word of a list is [1]: no message counts from 0."""
+    path = write(tmp_path, """
+        name: t
+        processes:
+          - cmd: [[sleep], "1000"]
+            args: [[x], b]
+          - name: worker
+            cmd: [sleep, "1000"]
+            args: [a, [y]]
+        """)
+    with pytest.raises(UserError) as err:
+        load_launch_set(path)
+    assert err.value.problems == [
+        f"{path}:3: process #1: field 'name': is missing; give a name for every process (letters, digits, "
+        "'_', '-', '.')",
+        f"{path}:3: process #1: field 'cmd[1]': every item must be text or a number, got ['sleep']; quote it",
+        f"{path}:4: process #1: field 'args[1]': must be text or a number, got ['x']; quote it",
+        f"{path}:7: process 'worker': field 'args[2]': must be text or a number, got ['y']; quote it"]
+
+
 def test_bad_file_starts_nothing(tmp_path: Path) -> None:
     """Without --check too: exit 2, one line, no traceback, no log folder, no child."""
     marker = tmp_path / "started"

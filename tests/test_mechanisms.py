@@ -323,9 +323,9 @@ def test_every_tag_is_seen_from_its_mechanisms_stand_pose(default_home: Home) ->
     ({"name": "b", "kind": "push_button", "params": {"unlocks": "nothing"}}, "params.unlocks",
      "no mechanism named 'nothing' is declared before the button; declare a lockable mechanism"),
     ({"name": "c", "kind": "chest_of_drawers", "params": {"drawers": [{"name": "a", "handle": "rope"}]}},
-     "params.drawers[0].handle", "must be one of 'bar', 'knob' or 'lip', got 'rope'"),
+     "params.drawers[1].handle", "must be one of 'bar', 'knob' or 'lip', got 'rope'"),
     ({"name": "c", "kind": "chest_of_drawers", "params": {"drawers": [{"name": "a"}, {"name": "a"}]}},
-     "params.drawers[1].name", "a second drawer named 'a'; give each drawer its own name"),
+     "params.drawers[2].name", "a second drawer named 'a'; give each drawer its own name"),
     ({"name": "c", "kind": "chest_of_drawers", "params": {"travel_m": 0.5}}, "params.travel_m",
      "a drawer 0.412 m deep (a chest 0.45 m deep) cannot slide out 0.5 m; give at most 0.382"),
     ({"name": "f", "kind": "refrigerator", "params": {"latch_force_n": -3}}, "params.latch_force_n",
@@ -338,7 +338,7 @@ def test_every_tag_is_seen_from_its_mechanisms_stand_pose(default_home: Home) ->
      "params.hinge_friction_nm", "must be a finite number (not .nan or .inf), got .nan"),
     ({"name": "t", "kind": "table", "params": {"size_m": [1, 2]}}, "params.size_m",
      "must have at least 3 items, got 2; set it to the table's"),
-    ({"name": "t", "kind": "table", "pose": {"xyz": [0, 0, float("inf")]}}, "pose.xyz[2]",
+    ({"name": "t", "kind": "table", "pose": {"xyz": [0, 0, float("inf")]}}, "pose.xyz[3]",
      "must be a finite number"),
     ({"name": "a", "kind": "aruco_tag", "params": {"id": 50, "size_m": 0.1}}, "params.id",
      "must be 0..49 for DICT_4X4_50, got 50"),
@@ -347,7 +347,7 @@ def test_every_tag_is_seen_from_its_mechanisms_stand_pose(default_home: Home) ->
     ({"name": "a", "kind": "aruco_tag"}, "params", "is missing; give the aruco_tag's parameters, at least id, size_m"),
     ({"name": "p", "kind": "seated_person", "params": {"length_m": 0.5}}, "params.length_m",
      "must be a number >= 1, got 0.5"),
-    ({"name": "g", "kind": "graspable", "params": {"rgba": [1, 0, 0, 2]}}, "params.rgba[3]",
+    ({"name": "g", "kind": "graspable", "params": {"rgba": [1, 0, 0, 2]}}, "params.rgba[4]",
      "must be a number <= 1, got 2"),
     ({"name": "l", "kind": "lamp"}, "kind", "unknown kind 'lamp'; known kinds: aruco_tag, chest_of_drawers"),
     ({"name": "l", "kind": "light_swich"}, "kind", "unknown kind 'light_swich'; did you mean 'light_switch'?"),
@@ -420,12 +420,12 @@ def test_every_problem_of_the_home_files_is_reported_at_once_with_its_line(tmp_p
     folder = tmp_path / "home"
     kinds = ", ".join(sorted(mechanism_kinds()))
     assert _problems(home) == [
-        "home.yaml:2: field 'floor.size[1]': must be a number > 0, got -8.0",
+        "home.yaml:2: field 'floor.size[2]': must be a number > 0, got -8.0",
         "home.yaml:4: room 'kitchen': field 'light': unknown field; did you mean 'light_on'?",
         "home.yaml:5: field 'wals': unknown field; did you mean 'walls'?",
-        f"home.yaml:6: field 'include[1]': '../outside.yaml' is outside the home's folder {folder}; put the "
+        f"home.yaml:6: field 'include[2]': '../outside.yaml' is outside the home's folder {folder}; put the "
         "file in that folder and give its path relative to it",
-        "home.yaml:10: mechanism 'fridge': field 'pose.xyz[2]': must be a finite number (not .nan or .inf), "
+        "home.yaml:10: mechanism 'fridge': field 'pose.xyz[3]': must be a finite number (not .nan or .inf), "
         "got .nan",
         "home.yaml:11: mechanism 'fridge': field 'params.door_mass_kg': must be a number, got 'heavy'; set it "
         "to the door's mass in kg",
@@ -434,7 +434,7 @@ def test_every_problem_of_the_home_files_is_reported_at_once_with_its_line(tmp_p
         "home.yaml:13: mechanism 'fridge_aruco_tag_0': field 'params.id': must be 0..49 for DICT_4X4_50, got 70; "
         "give an id of that dictionary",
         f"home.yaml:15: mechanism 'lamp': field 'kind': unknown kind 'lamp'; known kinds: {kinds}",
-        "home.yaml:16: mechanisms[2]: field 'name': is missing; give the mechanism's name, unique in the home",
+        "home.yaml:16: mechanisms[3]: field 'name': is missing; give the mechanism's name, unique in the home",
         "home.yaml:19: YAML reads this key as true (unquoted on, off, yes, no, y and n are true or false); put "
         "the key in quotes, e.g. \"on\": false",
         "home.yaml:19: mechanism 'switch': field 'params.controls': the home has no room 'attic'; name one of "
@@ -456,11 +456,15 @@ def test_every_problem_of_the_home_files_is_reported_at_once_with_its_line(tmp_p
     ("format: 2\n", "home.yaml:1: field 'format': must be one of 1, got 2"),
     ("name: x\n", "home.yaml:1: field 'format': is missing; give the file format: 1"),
     ("# nothing\n", "home.yaml:1: the file has only comments, no data"),
-    ("format: 1\ninclude: [/etc/hostname]\n", "home.yaml:2: field 'include[0]': '/etc/hostname' is outside the "
+    ("format: 1\ninclude: [/etc/hostname]\n", "home.yaml:2: field 'include[1]': '/etc/hostname' is outside the "
                                               "home's folder"),
-    ("format: 1\ninclude: [home.yaml]\n", "home.yaml:2: field 'include[0]': the home file includes itself"),
-    ("format: 1\nwalls:\n  - {from: [0, 0], to: [1, .inf]}\n", "home.yaml:3: field 'walls[0].to[1]': must be a "
+    ("format: 1\ninclude: [home.yaml]\n", "home.yaml:2: field 'include[1]': the home file includes itself"),
+    ("format: 1\nwalls:\n  - {from: [0, 0], to: [1, .inf]}\n", "home.yaml:3: field 'walls[1].to[2]': must be a "
                                                                "finite number"),
+    # Items are counted from 1, also where an entry without a name is named by its position.
+    ("format: 1\nmechanisms:\n  - {kind: table}\n", "home.yaml:3: mechanisms[1]: field 'name': is missing"),
+    ("format: 1\nmechanisms:\n  - name: t\n    kind: table\n    attached:\n      - {name: '', kind: graspable}\n",
+     "home.yaml:6: mechanism 't': attached[1]: field 'name': the name is empty"),
     ("format: 1\nrooms:\n  - {name: a, bounds: [1, 0, 0, 1]}\n", "home.yaml:3: room 'a': field 'bounds': "
                                                                  "[1.0, 0.0, 0.0, 1.0] is an empty rectangle"),
 ])

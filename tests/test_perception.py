@@ -239,7 +239,7 @@ def test_adjusting_a_deployment_by_2_cm_moves_its_live_task_frame_by_2_cm(world:
     assert wait_for(lambda: scene.tf.can_transform("odom", "task_living_light"), 10), "no task frame on tf"
     before = scene.lookup("odom", "task_living_light")
     monkeypatch.setenv("ROSCO_HOME", world.env["ROSCO_HOME"])           # the launched set's store
-    assert rosco(["deploy", "adjust", "living_light", "--dx", "0.02"]) == 0
+    assert rosco(["deploy", "adjust", "living_light", "--dx", "-0.02"]) == 0     # back toward the robot
 
     def moved() -> float:
         return float(np.linalg.norm(scene.lookup("odom", "task_living_light").translation - before.translation))

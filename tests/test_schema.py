@@ -121,7 +121,7 @@ states:
 """
     assert problems(text, place=state_place) == [
         "b.yaml:1: field 'start': is missing; add it",
-        "b.yaml:1: field 'tags[1]': must be text, got 5",
+        "b.yaml:1: field 'tags[2]': must be text, got 5",
         "b.yaml:5: state 'a': field 'params.seconds': must be a number, got '2'; set it to the seconds to wait",
         ("b.yaml:5: state 'a': field 'params.mode': must be one of 'fast' or 'slow', got 'slwo'; "
          "did you mean 'slow'?"),
@@ -129,6 +129,14 @@ states:
         "b.yaml:7: state 'c': field 'block': is missing; add it",
         "b.yaml:8: state 'c': field 'params.speed': must be a number, got true",
         "b.yaml:10: state 'd': field 'block': unknown block 'slep'; did you mean 'sleep'?"]
+
+
+def test_items_are_counted_from_one_as_people_count() -> None:
+    """Every file numbers list items from 1 (as "key frame 1", "item 1"): no option counts from 0."""
+    text = "start: a\ntags: [5, a]\nstates: {a: {block: sleep}}\n"
+    assert problems(text) == ["b.yaml:2: field 'tags[1]': must be text, got 5"]
+    with pytest.raises(TypeError):
+        validate(Machine, loads(text, "b.yaml"), "b.yaml", first_index=0)  # type: ignore[call-arg]
 
 
 def test_the_error_is_a_user_error_for_the_cli() -> None:

@@ -36,10 +36,27 @@ def test_every_problem_of_a_site_file_is_named_with_its_line(tmp_path: Path):
     assert str(refused.value).splitlines() == [
         f"{path}:5: field 'robot_start.poses.short.xyz': must have at least 3 items, got 2; "
         "set it to the position [x, y, z] in metres on the map",
-        f"{path}:6: field 'robot_start.poses.nan.xyz[2]': must be a finite number (not .nan or .inf), got .nan",
+        f"{path}:6: field 'robot_start.poses.nan.xyz[3]': must be a finite number (not .nan or .inf), got .nan",
         f"{path}:7: field 'robot_start.poses.typo.hed_deg': unknown field; did you mean 'head_deg'?",
         f"{path}:8: field 'robot_start.regions.kitchen': must have at least 4 items, got 3",
     ]
+
+
+def test_items_are_counted_from_one(tmp_path: Path):
+    """The first item of a list is [1] in a site file and in a deployments file: no message counts from 0."""
+    from homes.deployments import DeploymentError, load_deployments_file
+
+    site = tmp_path / "site.yaml"
+    site.write_text("format: 1\nname: flat\nrobot_start:\n  poses:\n    door: {xyz: [.nan, 2, 0]}\n")
+    with pytest.raises(UserError) as refused:
+        homes.load_site(site)
+    assert str(refused.value) == (f"{site}:5: field 'robot_start.poses.door.xyz[1]': must be a finite number "
+                                  "(not .nan or .inf), got .nan")
+    deployments = tmp_path / "deployments.yaml"
+    deployments.write_text("format: 1\ndeployments:\n  - {name: lamp, behavior: b.yaml, tag: one}\n")
+    with pytest.raises(DeploymentError) as refused:
+        load_deployments_file(deployments)
+    assert str(refused.value).startswith(f"{deployments}:3: deployments[1]: field 'tag': ")
 
 
 def test_a_duplicate_pose_name_is_refused_not_overwritten(tmp_path: Path):
@@ -95,7 +112,7 @@ def test_the_base_refuses_a_bad_map_in_one_line(tmp_path: Path):
     done = subprocess.run([sys.executable, "-m", "services.base", "--map", str(path)], capture_output=True,
                           text=True, timeout=60, cwd=REPO)
     assert done.returncode == 2, done.stderr
-    assert done.stderr.strip() == (f"base: error: {path}:3: field 'origin[2]': must be a finite number "
+    assert done.stderr.strip() == (f"base: error: {path}:3: field 'origin[3]': must be a finite number "
                                    f"(not .nan or .inf), got .inf")
 
 
@@ -107,5 +124,5 @@ def test_a_deployment_name_used_twice_is_refused_on_its_second_line(tmp_path: Pa
                     "  - {name: door, behavior: b.yaml, tag: 2}\n  - {name: lamp, behavior: c.yaml, tag: 3}\n")
     with pytest.raises(DeploymentError) as refused:
         load_deployments_file(path)
-    assert str(refused.value) == (f"{path}:5: deployments[2]: field 'name': the name 'lamp' is used twice in "
+    assert str(refused.value) == (f"{path}:5: deployments[3]: field 'name': the name 'lamp' is used twice in "
                                   f"the file; give each deployment its own")

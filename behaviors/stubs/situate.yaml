@@ -28,3 +28,5 @@ states:
     block: look_at
     params: {frame: task_frame}
     transitions: {succeeded: succeeded, aborted: aborted}
+  # --- your steps go here: send look's succeeded to your first state (instead of to succeeded),
+  # and your last state's succeeded to succeeded. A saved node runs as `library: NAME` (`rosco library list`).

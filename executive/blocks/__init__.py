@@ -53,6 +53,7 @@ class Block(ABC):
     outcomes: ClassVar[tuple[str, ...]] = ()     # beyond succeeded/aborted/preempted
     container: ClassVar[bool] = False             # holds a child machine (gripper_event, learning)
     makes_frame: ClassVar[bool] = False           # creates a frame named after the node
+    poses: ClassVar[dict[str, dict[str, float]]] = {}   # arm poses it moves to, radians by joint (`rosco blocks NAME`)
 
     @classmethod
     def all_outcomes(cls) -> tuple[str, ...]:

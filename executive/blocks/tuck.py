@@ -8,6 +8,7 @@ from lcmtypes import tuck_goal_t
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import call
 from executive.params import Param
+from pr2_description import TUCK_PRESETS
 from rosco.channels import TUCK
 
 
@@ -16,6 +17,8 @@ class Tuck(Block):
     name = "tuck"
     doc = "Tucks (true) or untucks (false) each arm; aborts with a reason if an arm is stuck."
     params = (Param("left", "bool", "tuck the left arm", True), Param("right", "bool", "tuck the right arm", True))
+    poses = {"left: true": TUCK_PRESETS["l_arm_tucked"], "left: false": TUCK_PRESETS["l_arm_untucked"],
+             "right: true": TUCK_PRESETS["r_arm_tucked"], "right: false": TUCK_PRESETS["r_arm_untucked"]}
 
     def run(self, ctx: BlockContext, params: dict[str, Any]) -> str:
         goal = tuck_goal_t()

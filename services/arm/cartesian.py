@@ -128,9 +128,9 @@ def validate_velocity_priority(robot: ArmRobot, goal: velocity_priority_goal_t) 
         last = 0.0
         for index, waypoint in enumerate(entry.waypoints):
             if not math.isfinite(waypoint.time_from_start) or waypoint.time_from_start <= last:
-                return (f"{entry.arm} arm, waypoint {index}: time_from_start {waypoint.time_from_start:g} s "
+                return (f"{entry.arm} arm, waypoint {index + 1}: time_from_start {waypoint.time_from_start:g} s "
                         f"must be after {last:g} s")
-            pose_transform(waypoint.pose, f"{entry.arm} arm, waypoint {index}")
+            pose_transform(waypoint.pose, f"{entry.arm} arm, waypoint {index + 1}")
             last = waypoint.time_from_start
     return None
 

@@ -28,10 +28,10 @@ from services.arm.robot import ArmRobot
 from services.arm.trajectory import (
     GoalError,
     RampPath,
-    SplinePath,
+    KeyFramePath,
     key_frame_matrix,
-    spline_path,
-    velocity_problem,
+    key_frame_path,
+    timing_problem,
 )
 
 if TYPE_CHECKING:
@@ -47,15 +47,15 @@ def _max_effort(value: float) -> str | None:
 
 # ---- arm/joint_trajectory ---------------------------------------------------------
 
-def _trajectory(robot: ArmRobot, goal) -> SplinePath:
+def _trajectory(robot: ArmRobot, goal) -> KeyFramePath:
     frames = [(kf.time_from_start, dict(zip(kf.name, kf.position))) for kf in goal.key_frames]
     for index, kf in enumerate(goal.key_frames):
         if len(set(kf.name)) != len(kf.name):
-            raise GoalError(f"key frame {index} names a joint twice")
+            raise GoalError(f"key frame {index + 1} names a joint twice")
     current = dict(robot.joints.position)
     names, times, positions = key_frame_matrix(frames, current, robot.kin.limits, SERVOED_JOINTS)
-    path = spline_path(names, np.array([current[n] for n in names]), times, positions)
-    problem = velocity_problem(path, robot.kin.limits)
+    path = key_frame_path(names, np.array([current[n] for n in names]), times, positions, robot.kin.limits)
+    problem = timing_problem(path)
     if problem:
         raise GoalError(problem)
     return path
@@ -112,12 +112,12 @@ def execute_spine(robot: ArmRobot, handle: "ServerGoalHandle") -> spine_result_t
 
 # ---- arm/move_head ------------------------------------------------------------------
 
-def _head_path(robot: ArmRobot, goal: move_head_goal_t) -> SplinePath:
+def _head_path(robot: ArmRobot, goal: move_head_goal_t) -> KeyFramePath:
     frames = [(kf.time_from_start, dict(zip(HEAD_JOINTS, (kf.pan, kf.tilt)))) for kf in goal.key_frames]
     current = dict(robot.joints.position)
     names, times, positions = key_frame_matrix(frames, current, robot.kin.limits, HEAD_JOINTS)
-    path = spline_path(names, np.array([current[n] for n in names]), times, positions)
-    problem = velocity_problem(path, robot.kin.limits)
+    path = key_frame_path(names, np.array([current[n] for n in names]), times, positions, robot.kin.limits)
+    problem = timing_problem(path)
     if problem:
         raise GoalError(problem)
     return path

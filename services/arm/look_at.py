@@ -18,7 +18,7 @@ from pr2_description import HEAD_CAMERA_FRAME, HEAD_JOINTS
 from services.arm.motion import GoalFailed
 from services.arm.playback import follow, head_result, stage_feedback
 from services.arm.robot import ArmRobot
-from services.arm.trajectory import GoalError, spline_path, velocity_problem
+from services.arm.trajectory import GoalError, key_frame_path, timing_problem
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
@@ -94,9 +94,9 @@ def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> head_result_t:
                          f"pan/tilt limits")
     start = robot.positions(HEAD_JOINTS)
     duration = goal.duration or max(MIN_DURATION_S, float(np.max(np.abs(angles - start))) / HEAD_SPEED)
-    path = spline_path(HEAD_JOINTS, start, [duration], angles[None, :])
-    problem = velocity_problem(path, robot.kin.limits)
-    if problem:
+    path = key_frame_path(HEAD_JOINTS, start, [duration], angles[None, :], robot.kin.limits)
+    problem = timing_problem(path)
+    if problem and goal.duration:     # a duration of its own choosing takes what the head needs
         raise GoalFailed(f"duration {duration:g} s is too short: {problem}")
     with robot.motion(handle, HEAD_JOINTS, "arm/look_at") as motion:
         error, reached = follow(motion, path, on_feedback=stage_feedback(handle, motion, path, "head"))

@@ -24,7 +24,7 @@ from services.arm.motion import GoalFailed
 from services.arm.playback import follow
 from services.arm.poses import pose_transform
 from services.arm.robot import ArmRobot
-from services.arm.trajectory import check_joints, segment_time, spline_path, wrap
+from services.arm.trajectory import check_joints, key_frame_path, segment_time, wrap
 
 if TYPE_CHECKING:
     from rosco.actions import ServerGoalHandle
@@ -54,7 +54,7 @@ def validate(robot: ArmRobot, goal: safe_move_goal_t) -> str | None:
         return f"{goal.n_points} points is too many; send at most {MAX_POINTS} (downsample the cloud)"
     for index, box in enumerate(goal.boxes):
         if min(box.size) <= 0:
-            return f"box {index}: every size must be > 0 m, got {tuple(box.size)}"
+            return f"box {index + 1}: every size must be > 0 m, got {tuple(box.size)}"
         robot.base_from(box.frame)
     if goal.n_points:
         robot.base_from(goal.points_frame)
@@ -63,7 +63,7 @@ def validate(robot: ArmRobot, goal: safe_move_goal_t) -> str | None:
 
 def _scene(robot: ArmRobot, goal: safe_move_goal_t, names: list[str]) -> Scene:
     boxes = [(f"box {i}", robot.base_from(box.frame) * pose_transform(box.pose, f"box {i}"),
-              np.array(box.size, dtype=float)) for i, box in enumerate(goal.boxes)]
+              np.array(box.size, dtype=float)) for i, box in enumerate(goal.boxes, start=1)]
     points = None
     if goal.n_points:
         points = robot.base_from(goal.points_frame).apply(np.array(goal.points, dtype=float))
@@ -179,7 +179,8 @@ def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> safe_move_result_t:
                      for a, b in zip(waypoints, waypoints[1:])]
         if goal.duration:
             durations = [max(d, goal.duration * d / sum(durations)) for d in durations]
-        path = spline_path(names, start, np.cumsum(durations), np.array(waypoints[1:]), stop_at_key_frames=True)
+        path = key_frame_path(names, start, np.cumsum(durations), np.array(waypoints[1:]), limits,
+                              stop_at_key_frames=True)
         stage = f"moving ({planner}, {len(waypoints)} waypoints)"
 
         def moving(t: float, _tracking: np.ndarray) -> None:

@@ -1,11 +1,16 @@
-"""Joint-space paths through key frames, and the checks that refuse impossible ones.
+"""Joint-space paths through key frames, timed by ruckig, and the checks that refuse impossible ones.
 
-Key frames are joined by piecewise cubic Hermite splines with shape-preserving (PCHIP) knot
-velocities and zero velocity at both ends: every key frame is passed exactly and no joint
-overshoots between two key frames, so a path whose key frames are inside the joint limits
-stays inside them, and a joint that keeps its value between key frames really holds still.
-With `stop_at_key_frames` every knot velocity is zero, so each segment is a straight line in
-joint space (what a collision-checked path needs).
+Each stretch between two key frames is a ruckig trajectory: time-synchronised over the joints,
+within each joint's velocity limit (the URDF's) and the acceleration and jerk limits below, and
+lasting the time the goal asks for. Knot velocities are shape-preserving (PCHIP slopes, zero at
+both ends and wherever a joint turns round): every key frame is passed exactly, and a joint that
+keeps its value between two key frames holds still. With `stop_at_key_frames` every knot
+velocity is zero and the stretches are phase-synchronised: straight lines in joint space (what a
+collision-checked path needs). A stretch that cannot be done in the time asked (a joint would
+pass its limits) is refused with the time it needs.
+
+Why jerk limits: a spline whose acceleration jumps at the knots asks the servos for a step of
+force; the arm then shakes, and the gripper's accelerometer reads a bump in free space.
 """
 from __future__ import annotations
 
@@ -15,11 +20,18 @@ from dataclasses import dataclass
 from typing import Protocol, Sequence
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+from scipy.interpolate import PchipInterpolator
 
-from pr2_description import TORSO_JOINT, JointLimits
+from pr2_description import HEAD_JOINTS, TORSO_JOINT, JointLimits
 
-SAMPLES_PER_SEGMENT = 40
+# The URDF has no acceleration or jerk limits; these are what the servos follow cleanly with the
+# PR2's efforts (a shoulder asked for 40 rad/s^2 saturates its 30 N m and lags).
+MAX_ACCELERATION = 6.0                         # rad/s^2, arm joints
+MAX_JERK = 40.0                                # rad/s^3
+HEAD_ACCELERATION, HEAD_JERK = 15.0, 150.0     # rad/s^2, rad/s^3: a light head, no accelerometer
+TORSO_ACCELERATION, TORSO_JERK = 0.05, 0.5     # m/s^2, m/s^3
+DURATION_SLACK = 1e-3                          # s a stretch may take over what was asked (rounding)
 
 
 class GoalError(ValueError):
@@ -36,29 +48,92 @@ class Path(Protocol):
 
 
 @dataclass
-class SplinePath:
+class KeyFramePath:
     """Positions and velocities of `names` over [0, duration]; held at the ends outside it."""
 
     names: list[str]
-    knot_times: np.ndarray        # (K + 1,), 0 first: the start
-    knots: np.ndarray             # (K + 1, n)
-    spline: CubicHermiteSpline
+    knot_times: np.ndarray          # (K + 1,), 0 first: the start; where each stretch really ends
+    asked_times: np.ndarray         # (K + 1,): where the goal asked each key frame to be
+    stretches: list[Trajectory]
 
     @property
     def duration(self) -> float:
         return float(self.knot_times[-1])
 
+    def _at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        t = min(max(t, 0.0), self.duration)
+        k = self.key_frame_at(t)
+        position, velocity, _ = self.stretches[k].at_time(min(t - self.knot_times[k], self.stretches[k].duration))
+        return np.array(position), np.array(velocity)
+
     def position(self, t: float) -> np.ndarray:
-        return self.spline(min(max(t, 0.0), self.duration))
+        return self._at(t)[0]
 
     def velocity(self, t: float) -> np.ndarray:
         if t <= 0.0 or t >= self.duration:
             return np.zeros(len(self.names))
-        return self.spline(t, 1)
+        return self._at(t)[1]
 
     def key_frame_at(self, t: float) -> int:
         """Index (0-based, start excluded) of the key frame being approached at t."""
         return int(min(np.searchsorted(self.knot_times[1:], t, side="left"), len(self.knot_times) - 2))
+
+
+def motion_limits(names: Sequence[str], limits: dict[str, JointLimits]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Velocity (URDF), acceleration and jerk limits per joint."""
+    velocity = np.array([limits[n].velocity for n in names])
+    special = {TORSO_JOINT: (TORSO_ACCELERATION, TORSO_JERK)} | {n: (HEAD_ACCELERATION, HEAD_JERK) for n in HEAD_JOINTS}
+    acceleration = np.array([special.get(n, (MAX_ACCELERATION, MAX_JERK))[0] for n in names])
+    jerk = np.array([special.get(n, (MAX_ACCELERATION, MAX_JERK))[1] for n in names])
+    return velocity, acceleration, jerk
+
+
+def key_frame_path(names: list[str], start: np.ndarray, times: Sequence[float], positions: np.ndarray,
+                   limits: dict[str, JointLimits], stop_at_key_frames: bool = False) -> KeyFramePath:
+    """Path from `start` (t = 0, at rest) through key frames `positions` (K, n) at `times` (K,).
+
+    A stretch that needs longer than asked takes what it needs (timing_problem says so).
+    """
+    asked = np.concatenate([[0.0], np.asarray(times, dtype=float)])
+    knots = np.vstack([start, positions])
+    max_velocity, max_acceleration, max_jerk = motion_limits(names, limits)
+    if stop_at_key_frames or len(asked) == 2:
+        slopes = np.zeros_like(knots)
+    else:
+        slopes = PchipInterpolator(asked, knots, axis=0).derivative()(asked)
+        slopes[0] = slopes[-1] = 0.0
+        slopes = np.clip(slopes, -max_velocity, max_velocity)
+    dofs = len(names)
+    generator = Ruckig(dofs)
+    stretches, ends = [], [0.0]
+    acceleration = np.zeros(dofs)
+    for k in range(len(asked) - 1):
+        request = InputParameter(dofs)
+        request.current_position, request.current_velocity = knots[k].tolist(), slopes[k].tolist()
+        request.current_acceleration = acceleration.tolist()
+        request.target_position, request.target_velocity = knots[k + 1].tolist(), slopes[k + 1].tolist()
+        request.max_velocity, request.max_acceleration = max_velocity.tolist(), max_acceleration.tolist()
+        request.max_jerk = max_jerk.tolist()
+        request.minimum_duration = float(asked[k + 1] - asked[k])
+        if stop_at_key_frames:
+            request.synchronization = Synchronization.Phase
+        stretch = Trajectory(dofs)
+        if generator.calculate(request, stretch) not in (Result.Working, Result.Finished):
+            raise GoalError(f"key frame {k + 1}: no motion reaches it within the joints' limits")
+        stretches.append(stretch)
+        ends.append(ends[-1] + stretch.duration)
+    return KeyFramePath(names, np.array(ends), asked, stretches)
+
+
+def timing_problem(path: KeyFramePath) -> str | None:
+    """None, or which key frame the joints cannot reach in the time asked, and the time they need."""
+    for k, stretch in enumerate(path.stretches):
+        asked = path.asked_times[k + 1] - path.asked_times[k]
+        if stretch.duration > asked + DURATION_SLACK:
+            return (f"key frame {k + 1}: the joints need {stretch.duration:.2f} s to get there within their "
+                    f"velocity, acceleration and jerk limits, {asked:.2f} s were asked; allow at least "
+                    f"{stretch.duration:.2f} s for that move")
+    return None
 
 
 @dataclass
@@ -86,19 +161,6 @@ class RampPath:
 
 def wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
-
-
-def spline_path(names: list[str], start: np.ndarray, times: Sequence[float], positions: np.ndarray,
-                stop_at_key_frames: bool = False) -> SplinePath:
-    """Path from `start` (t = 0) through key frames `positions` (K, n) at `times` (K,)."""
-    knot_times = np.concatenate([[0.0], np.asarray(times, dtype=float)])
-    knots = np.vstack([start, positions])
-    if stop_at_key_frames or len(knot_times) == 2:
-        slopes = np.zeros_like(knots)
-    else:
-        slopes = PchipInterpolator(knot_times, knots, axis=0).derivative()(knot_times)
-        slopes[0] = slopes[-1] = 0.0
-    return SplinePath(names, knot_times, knots, CubicHermiteSpline(knot_times, knots, slopes, axis=0))
 
 
 def check_joints(values: dict[str, float], limits: dict[str, JointLimits], allowed: Sequence[str],
@@ -131,9 +193,9 @@ def key_frame_matrix(key_frames: Sequence[tuple[float, dict[str, float]]], curre
     last_time = 0.0
     for index, (time_from_start, values) in enumerate(key_frames):
         if not math.isfinite(time_from_start) or time_from_start <= last_time:
-            before = "the start (0 s)" if index == 0 else f"key frame {index - 1} ({last_time:g} s)"
-            raise GoalError(f"key frame {index}: time_from_start {time_from_start:g} s must be after {before}")
-        check_joints(values, limits, allowed, f"key frame {index}")
+            before = "the start (0 s)" if index == 0 else f"key frame {index} ({last_time:g} s)"
+            raise GoalError(f"key frame {index + 1}: time_from_start {time_from_start:g} s must be after {before}")
+        check_joints(values, limits, allowed, f"key frame {index + 1}")
         names.extend(name for name in values if name not in names)
         last_time = time_from_start
     previous = {name: current[name] for name in names}
@@ -144,22 +206,6 @@ def key_frame_matrix(key_frames: Sequence[tuple[float, dict[str, float]]], curre
             previous[name] = previous[name] + wrap(value - previous[name]) if limits[name].continuous else value
         rows.append([previous[name] for name in names])
     return names, [float(t) for t, _ in key_frames], np.array(rows)
-
-
-def velocity_problem(path: SplinePath, limits: dict[str, JointLimits]) -> str | None:
-    """None, or which key frame asks a joint to move faster than its velocity limit."""
-    for k in range(len(path.knot_times) - 1):
-        t0, t1 = path.knot_times[k], path.knot_times[k + 1]
-        ts = np.linspace(t0, t1, SAMPLES_PER_SEGMENT)
-        speeds = np.abs(path.spline(ts, 1))
-        for j, name in enumerate(path.names):
-            limit = limits[name].velocity
-            peak = float(speeds[:, j].max())
-            if peak > limit * (1.0 + 1e-6):
-                return (f"key frame {k}: {name} would need {peak:.3g} {unit(name)}/s "
-                        f"to get there at {t1:g} s, over its limit of {limit:.3g}; allow at least "
-                        f"{(t1 - t0) * peak / limit:.2f} s for that move")
-    return None
 
 
 def unit(joint: str) -> str:

@@ -19,7 +19,7 @@ from pr2_description import ARM_JOINTS, TUCK_PRESETS
 from services.arm.motion import GoalFailed
 from services.arm.playback import follow
 from services.arm.robot import ArmRobot
-from services.arm.trajectory import segment_time, spline_path, wrap
+from services.arm.trajectory import key_frame_path, segment_time, wrap
 from services.robot_io import arm_state
 
 if TYPE_CHECKING:
@@ -109,7 +109,7 @@ def execute(robot: ArmRobot, handle: "ServerGoalHandle") -> tuck_result_t:
                 times.append(t)
                 rows.append(target)
                 previous = target
-            path = spline_path(names, start, times, np.array(rows))
+            path = key_frame_path(names, start, times, np.array(rows), limits)
             stage = f"{step.side} arm to {' then '.join(step.presets)}"
 
             def feedback(elapsed: float, _tracking: np.ndarray, index: int = index, stage: str = stage,

@@ -224,6 +224,7 @@ class Localizer:
         self._search: tuple[float, float] | None = None   # window (m, rad) for the next scan
         self._poor = 0
         self._rest: tuple[np.ndarray, int] | None = None    # odometry where the base stopped, scans since
+        self._not_before = -math.inf     # scans taken before the newest initial pose show another place
         self.estimate: Estimate | None = None
 
     def _holds(self, odom: np.ndarray, search: tuple[float, float] | None) -> bool:
@@ -248,13 +249,16 @@ class Localizer:
             if latest is None:
                 return False
             odom = latest[1]
-        self.set_map_to_odom(geometry.compose(pose, geometry.inverse(odom)), sigma_xy, sigma_yaw)
+        self.set_map_to_odom(geometry.compose(pose, geometry.inverse(odom)), sigma_xy, sigma_yaw, since=stamp)
         return True
 
-    def set_map_to_odom(self, correction: np.ndarray, sigma_xy: float, sigma_yaw: float) -> None:
-        """Where odometry's origin lies on the map (e.g. the start pose), searched around next."""
+    def set_map_to_odom(self, correction: np.ndarray, sigma_xy: float, sigma_yaw: float,
+                        since: float = -math.inf) -> None:
+        """Where odometry's origin lies on the map (e.g. the start pose), searched around next; scans
+        taken before `since` are ignored (the robot may have been carried since: `rosco sim place`)."""
         with self._lock:
             self._map_to_odom = np.asarray(correction, float)
+            self._not_before = since
             self._search = (min(max(3 * sigma_xy, 0.08), 0.5), min(max(3 * sigma_yaw, 0.05), 0.6))
             self._poor, self._rest = 0, None
 
@@ -275,8 +279,8 @@ class Localizer:
         """One scan (end points in the base frame, taken at `stamp`)."""
         odom = self.odometry.at(stamp)
         with self._lock:
-            correction, search = self._map_to_odom, self._search
-        if odom is None or correction is None or len(points) < 20:
+            correction, search, not_before = self._map_to_odom, self._search, self._not_before
+        if odom is None or correction is None or len(points) < 20 or stamp < not_before:
             return None
         predicted = geometry.compose(correction, odom)
         if self._holds(odom, search):

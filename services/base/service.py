@@ -269,7 +269,9 @@ class BaseService:
         except ValueError as err:
             self._warn.warn("initial", f"ignored an initial pose: {err}")
             return
-        stamp = msg.header.utime / 1e6 if msg.header.utime > 0 else self.ctx.clock.now()
+        # Unstamped, or stamped ahead of this clock (a sender on another time base): as of now.
+        now = self.ctx.clock.now()
+        stamp = min(msg.header.utime / 1e6, now) if msg.header.utime > 0 else now
         sigma_xy = msg.sigma_xy if msg.sigma_xy > 0 else INITIAL_SIGMA_XY_M
         sigma_yaw = msg.sigma_yaw if msg.sigma_yaw > 0 else INITIAL_SIGMA_YAW
         if self.localizer.set_pose(pose, stamp, sigma_xy, sigma_yaw):

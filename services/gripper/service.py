@@ -3,7 +3,9 @@
 Actions `gripper` (go to a gap with a maximum effort; closing on an object succeeds with
 `holding`) and `gripper/wait_for_event` (ends at the first chosen event), an event stream on
 `gripper/events` at the service's thresholds, and the detectors' signal levels on
-`gripper/<side>/signals`. Everything it knows of the hardware comes over LCM.
+`gripper/<side>/signals`. Everything it knows of the hardware comes over LCM; it also listens to
+the arm's `joint_command` stream and the joint states, so that the bump detector knows which
+accelerations the arm's own motion causes (services/gripper/own_motion.py).
 """
 from __future__ import annotations
 
@@ -24,6 +26,8 @@ from lcmtypes import (
     gripper_state_t,
     gripper_wait_goal_t,
     gripper_wait_result_t,
+    joint_command_t,
+    joint_state_t,
     tactile_t,
 )
 from pr2_description import FINGER_JOINTS, SIDES, joint_limits
@@ -43,6 +47,7 @@ from services.gripper.detect import (
     TactileReadings,
     Thresholds,
 )
+from services.gripper.own_motion import CommandedMotion
 from services.robot_io import RunStop
 
 EVENTS_CHANNEL = "gripper/events"
@@ -134,6 +139,10 @@ class GripperService:
                                             ("tactile", tactile_t, self._on_tactile),
                                             ("accel", accelerometer_t, self._on_accel)):
                 ctx.bus.subscribe(f"gripper/{side}/{part}", msg_type, handler, queue_capacity=SENSOR_QUEUE)
+        self.own_motion = CommandedMotion()
+        ctx.bus.subscribe("joint_command", joint_command_t, self._on_joint_command, queue_capacity=SENSOR_QUEUE)
+        ctx.bus.subscribe("joint_states", joint_state_t,
+                          lambda msg: self.own_motion.on_joint_states(list(msg.name), list(msg.position)))
         self._servers: list[ActionServer] = []
 
     def start(self) -> "GripperService":
@@ -179,9 +188,13 @@ class GripperService:
             return
         newest = msg.header.utime / 1e6
         for age, acceleration in zip(range(len(samples) - 1, -1, -1), samples):
-            reading = side.bump.update(newest - age * msg.sample_period_s, acceleration)
+            stamp = newest - age * msg.sample_period_s
+            reading = side.bump.update(stamp, acceleration - self.own_motion.predicted(side.name, stamp))
             side.bump_peak = max(side.bump_peak, reading.magnitude)
             self._dispatch(side, reading)
+
+    def _on_joint_command(self, msg: joint_command_t) -> None:
+        self.own_motion.on_command(msg.header.utime / 1e6, list(msg.name), list(msg.position), list(msg.velocity))
 
     def _dispatch(self, side: GripperSide, reading: Reading) -> None:
         side.notify(reading)

@@ -1,6 +1,10 @@
 """`rosco click` (a clicked 3D point) and `rosco deploy ...` (behaviors bound to tags, per home).
 
 Numbers are read here, not by argparse, so every mistake is one line that says what to type.
+`deploy adjust` takes a person's words: forward, left, up as the robot facing the tag sees
+them (up is against gravity), and stores the change in the tag's axes; to know which way is up
+at the tag it uses the tag's pose on the map that the deployment keeps, learned from a look of
+perception's (`deploy add` with the set running, or the first adjust).
 """
 from __future__ import annotations
 
@@ -8,10 +12,20 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-from homes.deployments import Deployment, DeploymentError, DeploymentStore, Offset, behavior_path, check_tag
+from homes.deployments import (Deployment, DeploymentError, DeploymentStore, Offset, behavior_path,
+                               check_deployment, check_tag, where_to_look)
 from rosco.errors import UserError
+
+ADD_LOOK_WAIT_S = 1.0       # `deploy add` looks for the tag only if a set answers this soon (else offline)
+ADJUST_LOOK_WAIT_S = 3.0    # `deploy adjust` needs the look: it waits as long as `rosco where` does
+# --dx --dy --dz, --droll --dpitch --dyaw in the robot's view: what + and - mean, in words.
+MOVES = (("forward (away from the robot)", "back (toward the robot)"), ("left", "right"), ("up", "down"))
+TURNS = (("rolled {} {} clockwise as the robot sees it", "rolled {} {} counterclockwise as the robot sees it"),
+         ("tipped {} {} with its top away from the robot", "tipped {} {} with its top toward the robot"),
+         ("turned {} {} to the left", "turned {} {} to the right"))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,13 +59,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.add_argument("--json", action="store_true", help="print JSON")
     show.set_defaults(func=run_show)
 
-    adjust = commands.add_parser("adjust", parents=[home], help="nudge a deployment's task frame after a miss")
+    adjust = commands.add_parser(
+        "adjust", parents=[home], help="nudge a deployment's task frame after a miss, as the robot facing its tag "
+                                       "sees it: x forward, y left, z up (gravity's)",
+        description="Moves and turns the task frame in the robot's view: as seen by the robot standing in front "
+                    "of the tag and facing it, x is forward (away from the robot), y left, z up against gravity, "
+                    "however the tag is mounted. The change is stored in the tag's axes.")
     adjust.add_argument("name")
-    for axis, what in (("dx", "move it along its own x (m)"), ("dy", "move it along its own y (m)"),
-                       ("dz", "move it along its own z (m)"), ("droll", "turn it about its own x (deg)"),
-                       ("dpitch", "turn it about its own y (deg)"), ("dyaw", "turn it about its own z (deg)")):
-        adjust.add_argument(f"--{axis}", default="0", metavar="M" if what.endswith("(m)") else "DEG",
-                            help=f"{what}; the shipped task frames have x out of the mechanism, z up")
+    for axis, what in (("dx", "move it forward, away from the robot (m; negative: back toward it)"),
+                       ("dy", "move it to the robot's left (m; negative: right)"),
+                       ("dz", "move it up (m; negative: down)"),
+                       ("droll", "turn it about forward (deg; positive: clockwise as the robot sees it)"),
+                       ("dpitch", "turn it about left (deg; positive: its top away from the robot)"),
+                       ("dyaw", "turn it about up (deg; positive: to the left)")):
+        adjust.add_argument(f"--{axis}", default="0", metavar="M" if "(m" in what else "DEG", help=what)
     adjust.set_defaults(func=run_adjust)
 
     remove = commands.add_parser("remove", parents=[home], help="delete a deployment")
@@ -99,17 +120,24 @@ def run_click(args: argparse.Namespace) -> int:
 
 def run_add(args: argparse.Namespace) -> int:
     values = [number(v, f"--offset {name}") for v, name in zip(args.offset, ("X", "Y", "Z", "ROLL", "PITCH", "YAW"))]
-    deployment = Deployment(args.name, args.behavior, tag_id(args.tag),
-                            Offset(tuple(values[:3]), tuple(values[3:])), args.note)
+    deployment = check_deployment(Deployment(args.name, args.behavior, tag_id(args.tag),
+                                             Offset(tuple(values[:3]), tuple(values[3:])), args.note))
     found = behavior_path(args.behavior)
     if found is None and not args.allow_missing:
         raise DeploymentError(f"behavior file '{args.behavior}' not found (looked in {Path.cwd()} and the ROSCo "
                               f"checkout): save the behavior first, or pass --allow-missing to deploy it ahead")
-    stored = DeploymentStore(args.home).add(deployment)
+    store = DeploymentStore(args.home)
+    if store.exists(deployment.name):     # before the look: a mistake is said at once
+        raise store.already_exists(deployment.name)
+    tag_pose, why_not = seen_tag_pose(deployment.tag_id, ADD_LOOK_WAIT_S)
+    stored = store.add(replace(deployment, tag_pose=tag_pose))
     if found is None:
         print(f"warning: behavior file '{args.behavior}' does not exist yet: deployment '{stored.name}' is stored "
               f"but cannot run until it does", file=sys.stderr)
     print(f"added deployment '{stored.name}' in home '{args.home}': {describe(stored)}")
+    print(f"  tag {stored.tag_id} seen on the map at {xyz_text(tag_pose)} m" if tag_pose else
+          f"  tag {stored.tag_id}'s pose on the map is not known yet ({why_not}): `rosco deploy adjust` looks "
+          f"for it when it needs to know which way is up there")
     return 0
 
 
@@ -143,7 +171,9 @@ def run_show(args: argparse.Namespace) -> int:
         return 0
     print(f"deployment '{d.name}' in home '{args.home}'")
     print(f"  behavior:  {d.behavior}" + ("" if found else "  (file missing: save it before running)"))
-    print(f"  tag:       {d.tag_id} (frame {d.tag_frame})")
+    print(f"  tag:       {d.tag_id} (frame {d.tag_frame})" + (
+        f", seen on the map at xyz {xyz_text(d.tag_pose)} m, rpy {rpy_text(d.tag_pose)} deg" if d.tag_pose else
+        ", not seen yet"))
     print(f"  offset:    xyz {xyz_text(d.offset)} m, rpy {rpy_text(d.offset)} deg")
     print(f"  frame:     {d.frame} (child of {d.tag_frame})")
     if d.note:
@@ -158,10 +188,48 @@ def run_adjust(args: argparse.Namespace) -> int:
     deltas = [number(getattr(args, a), f"--{a}") for a in ("dx", "dy", "dz", "droll", "dpitch", "dyaw")]
     if not any(deltas):
         raise UserError("nothing to adjust: give at least one of --dx --dy --dz (m) or --droll --dpitch --dyaw (deg)")
-    before, after = DeploymentStore(args.home).adjust(args.name, tuple(deltas[:3]), tuple(deltas[3:]))
-    print(f"adjusted '{after.name}': xyz {xyz_text(before.offset)} -> {xyz_text(after.offset)} m, "
+    store = DeploymentStore(args.home)
+    deployment = store.get(args.name)
+    tag_pose = None
+    if deployment.tag_pose is None:    # which way is up at the tag: one look, kept for next time
+        tag_pose, why_not = seen_tag_pose(deployment.tag_id)
+        if tag_pose is None:
+            raise DeploymentError(f"deployment '{deployment.name}' does not know how tag {deployment.tag_id} is "
+                                  f"mounted yet, so up and forward there are unknown ({why_not}): "
+                                  f"{where_to_look(deployment, args.home)}; then adjust again")
+    before, after = store.adjust(args.name, tuple(deltas[:3]), tuple(deltas[3:]), axes="view", tag_pose=tag_pose)
+    if tag_pose is not None:
+        print(f"tag {after.tag_id} seen on the map at {xyz_text(tag_pose)} m: kept with the deployment")
+    print(f"adjusted '{after.name}': {in_words(deltas)}")
+    print(f"  stored offset, in tag {after.tag_id}'s axes (x to the marker's right, y to its top, z out of it): "
+          f"xyz {xyz_text(before.offset)} -> {xyz_text(after.offset)} m, "
           f"rpy {rpy_text(before.offset)} -> {rpy_text(after.offset)} deg (revision {after.revision})")
     return 0
+
+
+def in_words(deltas: list[float]) -> str:
+    """What an adjust did, in the robot's view: "moved the task frame 1.0 cm up, turned it 5.0° to the left"."""
+    moves = [f"{abs(v) * 100:.1f} cm {plus if v > 0 else minus}" for v, (plus, minus) in zip(deltas[:3], MOVES) if v]
+    said = [f"moved the task frame {' and '.join(moves)}"] if moves else []
+    for v, (plus, minus) in zip(deltas[3:], TURNS):
+        if v:
+            said.append((plus if v > 0 else minus).format("it" if said else "the task frame", f"{abs(v):.1f}°"))
+    return ", ".join(said)
+
+
+def seen_tag_pose(tag: int, wait_s: float = ADJUST_LOOK_WAIT_S) -> tuple[Offset | None, str]:
+    """The tag's pose on the map from one look of the running set's perception, or None and why not."""
+    from rosco.bus import Bus
+    from rosco.clock import Clock
+    from services.where import base_estimate, look
+
+    with Bus("rosco-deploy") as bus:
+        try:
+            seen = look(bus, Clock(bus), base_estimate(bus, wait_s), [tag], wait_s)
+        except UserError as err:
+            return None, str(err)
+    match = next((t for t in seen if t.id == tag), None)
+    return (Offset.of(match.in_map), "") if match else (None, f"tag {tag} is not in the head camera's view")
 
 
 def run_remove(args: argparse.Namespace) -> int:

@@ -227,8 +227,8 @@ class _Raw:
         if self.name:
             return f"mechanism '{self.name}'"
         if self.parent:
-            return f"mechanism '{self.parent}': attached[{self.loc[-1]}]"
-        return f"mechanisms[{self.loc[-1]}]"
+            return f"mechanism '{self.parent}': attached[{self.loc[-1] + 1}]"
+        return f"mechanisms[{self.loc[-1] + 1}]"   # counted from 1, as in a field's path
 
     @property
     def line(self) -> int:

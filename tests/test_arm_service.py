@@ -103,6 +103,21 @@ def test_key_frame_paths_pass_each_key_frame_on_time_within_velocity_and_acceler
     assert np.allclose(stops.velocity(1.5), 0.0, atol=1e-6)
 
 
+def test_a_slow_key_frame_spends_its_time_gently_not_in_a_dash_and_a_coast():
+    """Regression: handoff's 4 s move to before the person's hand ran at the acceleration limit
+    for a moment and then coasted (ruckig's minimum duration alone does that); the held pill box
+    slipped in the gripper as the move ended, and the robot let it fall."""
+    names = ARM_JOINTS["right"]
+    start = np.array([TUCK_PRESETS["r_arm_untucked"][n] for n in names])
+    goal = np.radians([[-30.7, 29.6, -58.1, -119.6, 174.7, -78.3, -131.1]])
+    path = key_frame_path(names, start, [4.0], goal, LIMITS)
+    assert path.duration == pytest.approx(4.0)
+    ts = np.linspace(0.0, 4.0, 2001)
+    velocities = np.array([path.velocity(t) for t in ts])
+    accelerations = np.diff(velocities, axis=0) / np.diff(ts)[:, None]
+    assert np.abs(accelerations).max() < 0.25 * MAX_ACCELERATION
+
+
 @pytest.mark.parametrize("resting_tilt", [0.0, -1e-9, 1e-9])
 def test_look_at_solves_from_a_head_resting_next_to_zero(resting_tilt):
     """Regression: a head at -1e-9 rad (as joint states report it) gave a zero first trust

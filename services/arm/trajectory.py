@@ -103,26 +103,49 @@ def key_frame_path(names: list[str], start: np.ndarray, times: Sequence[float], 
         slopes = PchipInterpolator(asked, knots, axis=0).derivative()(asked)
         slopes[0] = slopes[-1] = 0.0
         slopes = np.clip(slopes, -max_velocity, max_velocity)
-    dofs = len(names)
-    generator = Ruckig(dofs)
+    generator = Ruckig(len(names))
     stretches, ends = [], [0.0]
-    acceleration = np.zeros(dofs)
     for k in range(len(asked) - 1):
-        request = InputParameter(dofs)
-        request.current_position, request.current_velocity = knots[k].tolist(), slopes[k].tolist()
-        request.current_acceleration = acceleration.tolist()
-        request.target_position, request.target_velocity = knots[k + 1].tolist(), slopes[k + 1].tolist()
-        request.max_velocity, request.max_acceleration = max_velocity.tolist(), max_acceleration.tolist()
-        request.max_jerk = max_jerk.tolist()
-        request.minimum_duration = float(asked[k + 1] - asked[k])
-        if stop_at_key_frames:
-            request.synchronization = Synchronization.Phase
-        stretch = Trajectory(dofs)
-        if generator.calculate(request, stretch) not in (Result.Working, Result.Finished):
+        ends_at = (knots[k], slopes[k], knots[k + 1], slopes[k + 1])
+        fastest = _stretch(generator, ends_at, (max_velocity, max_acceleration, max_jerk), 0.0, stop_at_key_frames)
+        if fastest is None:
             raise GoalError(f"key frame {k + 1}: no motion reaches it within the joints' limits")
+        stretch = fastest
+        asked_s = float(asked[k + 1] - asked[k])
+        if fastest.duration < asked_s:
+            # Slower than it can go: the fastest motion slowed down as a whole (velocity, acceleration
+            # and jerk limits scaled by s, s^2, s^3 stretch a motion from rest to rest by 1/s), so the
+            # time asked is spent gently throughout rather than in a dash and a long coast.
+            scale = fastest.duration / asked_s
+            floor = np.maximum(np.abs(slopes[k]), np.abs(slopes[k + 1])) * 1.01
+            gentle = (np.maximum(max_velocity * scale, floor), max_acceleration * scale ** 2, max_jerk * scale ** 3)
+            stretch = _stretch(generator, ends_at, gentle, asked_s, stop_at_key_frames)
+            if stretch is None or stretch.duration > asked_s + DURATION_SLACK:   # moving ends: not exact
+                stretch = _stretch(generator, ends_at, (max_velocity, max_acceleration, max_jerk), asked_s,
+                                   stop_at_key_frames) or fastest
         stretches.append(stretch)
         ends.append(ends[-1] + stretch.duration)
     return KeyFramePath(names, np.array(ends), asked, stretches)
+
+
+def _stretch(generator: Ruckig, ends_at: tuple[np.ndarray, ...], limits: tuple[np.ndarray, ...],
+             minimum_s: float, phase: bool) -> Trajectory | None:
+    """One stretch from rest or a knot velocity to the next knot, or None if ruckig finds none."""
+    start, start_velocity, goal, goal_velocity = ends_at
+    request = InputParameter(len(start))
+    request.current_position, request.current_velocity = start.tolist(), start_velocity.tolist()
+    request.current_acceleration = [0.0] * len(start)
+    request.target_position, request.target_velocity = goal.tolist(), goal_velocity.tolist()
+    request.max_velocity, request.max_acceleration, request.max_jerk = (v.tolist() for v in limits)
+    request.minimum_duration = minimum_s
+    if phase:
+        request.synchronization = Synchronization.Phase
+    stretch = Trajectory(len(start))
+    try:
+        done = generator.calculate(request, stretch)
+    except RuntimeError:
+        return None
+    return stretch if done in (Result.Working, Result.Finished) else None
 
 
 def timing_problem(path: KeyFramePath) -> str | None:

@@ -200,13 +200,14 @@ def test_situate_stands_the_robot_before_the_task_frame():
     assert yaw == pytest.approx(90.0, abs=4.0)
 
 
-def assert_light_toggled(truth: Truth, switch: str) -> bool:
+def assert_light_toggled(truth: Truth, switch: str, output: str = "") -> bool:
     """The switch flipped and the light of the room it controls changed with it; returns the
-    light's state before."""
+    light's state before. `output`: the run's, shown when it did not flip."""
     states = truth.series(switch)
     room = states[0]["controls"]
     before, after = (json.loads(m.lights_json)[room] for m in (truth.first, truth.last))
-    assert states[-1]["on"] is not states[0]["on"], f"switch {switch} stayed {'on' if states[0]['on'] else 'off'}"
+    assert states[-1]["on"] is not states[0]["on"], \
+        f"switch {switch} stayed {'on' if states[0]['on'] else 'off'}\n{output[-3000:]}"
     assert after is not before, f"{switch} was flipped but the {room} light stayed {'on' if before else 'off'}"
     return before
 
@@ -254,7 +255,8 @@ def assert_handed_over(truth: Truth) -> None:
 def test_light_switch_toggles_the_living_room_light():
     done, truth, _ = run_launched("--deployment", "living_light", env={"ROSCO_START_POSE": "living_light"})
     assert_succeeded(done, "light_switch")
-    assert assert_light_toggled(truth, "living_light") is True, "the living room light was off to begin with"
+    assert assert_light_toggled(truth, "living_light", done.stdout) is True, \
+        "the living room light was off to begin with"
 
 
 def test_rocker_switch_presses_the_living_room_rocker_on():

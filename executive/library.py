@@ -15,7 +15,6 @@ import argparse
 import difflib
 import os
 import sys
-import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -29,24 +28,10 @@ from executive.confine import ENTRY_NAME as NAME
 from executive.confine import LINK_OUT, STUBS_DIR, library_dir
 from executive.params import yaml_text
 from rosco.errors import UserError
+from rosco.files import write_file_atomically
 from rosco.yamlfile import load
 
 FLOW_WIDTH = 100   # a list or mapping of plain values this short is shown on one line, as behaviors write it
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Writes `path` through a temporary file in its own folder, then renames it over the old one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as out:
-            out.write(text)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)   # a link at `path` is replaced itself, never written through
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _check_name(name: str, what: str = "name") -> str:
@@ -136,7 +121,7 @@ def add_from_behavior(name: str, file: Path, node: str, force: bool = False) -> 
         entry["machine"] = _plain(spec["machine"])
     entry["from"] = f"{file}:{node}"
     _map_includes(entry, lambda included: str((base / included).resolve()))
-    write_atomically(path, readable_yaml(entry))
+    write_file_atomically(path, readable_yaml(entry).encode())
     return path
 
 
@@ -223,7 +208,7 @@ def new_from_stub(file: Path, stub: str) -> Path:
         spans[node.start_mark.index] = (node.end_mark.index, yaml_text(value))
     for begin, (end, value) in sorted(spans.items(), reverse=True):   # the last first: earlier offsets stay put
         text = text[:begin] + value + text[end:]
-    write_atomically(file, text)
+    write_file_atomically(file, text.encode())
     return file
 
 
@@ -338,7 +323,7 @@ def _run(args: argparse.Namespace) -> int:
     from executive.cli import run_behavior
 
     path = _in_library(".runs", f"{_check_name(args.name)}.yaml")
-    write_atomically(path, as_behavior(args.name))
+    write_file_atomically(path, as_behavior(args.name).encode())
     try:
         load_behavior(path)
     except BehaviorError as err:

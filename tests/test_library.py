@@ -10,6 +10,7 @@ import pytest
 
 from executive import library
 from executive.behavior import BehaviorError, load_behavior
+from rosco.files import write_file_atomically
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -60,7 +61,7 @@ def test_a_saved_node_keeps_pointing_at_the_files_it_includes():
     assert entry["params"]["file"] == str(REPO / "behaviors" / "stubs" / "situate.yaml")
     assert path == library.library_dir() / "situate_here.yaml"
     run_file = library.library_dir() / ".runs" / "situate_here.yaml"
-    library.write_atomically(run_file, library.as_behavior("situate_here"))
+    write_file_atomically(run_file, library.as_behavior("situate_here").encode())
     assert "situate_here/refine" in dict(load_behavior(run_file).walk())
     nested = rosco("library", "add", "refine", "--from", "behaviors/light_switch.yaml", "--node", "situate/refine")
     assert nested.returncode == 2 and "add it from that file, --node refine" in nested.stderr
@@ -68,14 +69,14 @@ def test_a_saved_node_keeps_pointing_at_the_files_it_includes():
 
 def test_a_failed_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
     path = tmp_path / "entry.yaml"
-    library.write_atomically(path, "old: true\n")
+    write_file_atomically(path, b"old: true\n")
 
     def crash(_fd: int) -> None:
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "fsync", crash)
     with pytest.raises(OSError):
-        library.write_atomically(path, "new: true\n" * 1000)
+        write_file_atomically(path, b"new: true\n" * 1000)
     assert path.read_text() == "old: true\n"
     assert [p.name for p in tmp_path.iterdir()] == ["entry.yaml"]
 

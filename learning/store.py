@@ -37,7 +37,7 @@ from typing import Any, Iterator, Literal, Mapping, NamedTuple, Sequence
 import numpy as np
 
 from rosco.errors import UserError
-from rosco.files import is_temporary, make_folder, write_file_atomically
+from rosco.files import make_folder, write_file_atomically
 from rosco.paths import rosco_home
 
 SCHEMA_VERSION = 1

@@ -12,6 +12,7 @@ import re
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
@@ -103,6 +104,38 @@ def _limits() -> tuple[tuple[str, JointLimits], ...]:
 def joint_limits() -> dict[str, JointLimits]:
     """Every movable joint's limits, from the model, in the model's (depth-first) order."""
     return dict(_limits())
+
+
+@lru_cache(maxsize=1)
+def _slots() -> dict[str, tuple[int, int, int]]:
+    """Each movable joint's (idx_q, idx_v, nq) in model()."""
+    m = model()
+    return {m.names[j]: (m.joints[j].idx_q, m.joints[j].idx_v, m.joints[j].nq) for j in range(1, m.njoints)}
+
+
+def configuration(positions: Mapping[str, float],
+                  rates: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """model()'s q and a v-shaped vector from joint values by name, as joint states give them.
+
+    positions: rad or m; a continuous joint goes in as (cos, sin). rates: per joint, rad/s or m/s
+    (or rad/s^2: any quantity Pinocchio lays out like v). Joints left out stay at zero; names the
+    model does not have (e.g. a gripper's gap) are ignored.
+    """
+    slots = _slots()
+    q, v = pin.neutral(model()), np.zeros(model().nv)
+    for name, value in positions.items():
+        slot = slots.get(name)
+        if slot is None:
+            continue
+        iq, _, nq = slot
+        if nq == 2:
+            q[iq:iq + 2] = math.cos(value), math.sin(value)
+        else:
+            q[iq] = value
+    for name, value in (rates or {}).items():
+        if name in slots:
+            v[slots[name][1]] = value
+    return q, v
 
 
 @lru_cache(maxsize=1)

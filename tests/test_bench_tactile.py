@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pr2_description import ACCELEROMETER_FRAMES, ARM_JOINTS, TUCK_PRESETS, model
+from pr2_description import ACCELEROMETER_FRAMES, ARM_JOINTS, TUCK_PRESETS, configuration, model
 from services.gripper.own_motion import CommandedMotion
 
 
@@ -45,21 +45,10 @@ def test_the_commanded_motion_predicts_the_palm_acceleration_pinocchio_computes(
         motion.on_command(100.0 + t, arm, list(q0 + 0.5 * qdd * t * t), list(qdd * t))
     m = model()
     data = m.createData()
-    q, v, a = pin.neutral(m), np.zeros(m.nv), np.zeros(m.nv)
     t = 0.25
-    for name, angle in rest.items():
-        joint = m.joints[m.getJointId(name)]
-        if joint.nq == 1:
-            q[joint.idx_q] = angle
-        else:
-            q[joint.idx_q:joint.idx_q + 2] = np.cos(angle), np.sin(angle)
-    for name, q_i, v_i, a_i in zip(arm, q0 + 0.5 * qdd * t * t, qdd * t, qdd):
-        joint = m.joints[m.getJointId(name)]
-        if joint.nq == 1:
-            q[joint.idx_q] = q_i
-        else:
-            q[joint.idx_q:joint.idx_q + 2] = np.cos(q_i), np.sin(q_i)
-        v[joint.idx_v], a[joint.idx_v] = v_i, a_i
+    moved = dict(zip(arm, q0 + 0.5 * qdd * t * t))
+    q, v = configuration({**rest, **moved}, dict(zip(arm, qdd * t)))
+    _, a = configuration({}, dict(zip(arm, qdd)))
     pin.forwardKinematics(m, data, q, v, a)
     frame = m.getFrameId(ACCELEROMETER_FRAMES["right"])
     pin.updateFramePlacements(m, data)

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from learning.verify import Snapshot, verifier
-from pr2_description import TOOL_FRAMES, model
+from pr2_description import TOOL_FRAMES, configuration, model
 from rosco.errors import UserError
 from rosco.images import decode_rgb
 from sim_bridge.bridge import SimBridge
@@ -38,14 +38,7 @@ def hand_snapshot(sim: SimBridge, quiet: np.ndarray, side: str = "right") -> Sna
     states = sim.joint_states()
     m = model()
     data = m.createData()
-    q = pin.neutral(m)
-    for name, angle in zip(states.name, states.position):
-        if m.existJointName(name):
-            joint = m.joints[m.getJointId(name)]
-            if joint.nq == 1:
-                q[joint.idx_q] = angle
-            else:
-                q[joint.idx_q:joint.idx_q + 2] = np.cos(angle), np.sin(angle)
+    q, _ = configuration(dict(zip(states.name, states.position)))
     pin.framesForwardKinematics(m, data, q)
     tool = data.oMf[m.getFrameId(TOOL_FRAMES[side])].translation.copy()
     pressing = bool(np.all(fingertip_forces(sim, side) - quiet > CONTACT_N))

@@ -50,10 +50,6 @@ class Kinematics:
     def __init__(self) -> None:
         self.model = pr2_description.model()
         self.limits: dict[str, JointLimits] = joint_limits()
-        self._q_slot: dict[str, tuple[int, int]] = {}
-        for j in range(1, self.model.njoints):
-            joint = self.model.joints[j]
-            self._q_slot[self.model.names[j]] = (joint.idx_q, joint.nq)
 
     def new_data(self) -> pin.Data:
         return self.model.createData()
@@ -63,8 +59,7 @@ class Kinematics:
 
     def configuration(self, positions: Mapping[str, float]) -> np.ndarray:
         """Pinocchio's q from joint angles by name; unnamed joints at zero."""
-        known = [(self._q_slot[name], value) for name, value in positions.items() if name in self._q_slot]
-        return _angles_into(pin.neutral(self.model), [slot for slot, _ in known], [value for _, value in known])
+        return pr2_description.configuration(positions)[0]
 
     def frame_pose(self, data: pin.Data, q: np.ndarray, frame: str) -> pin.SE3:
         """Pose of `frame` in base_footprint."""

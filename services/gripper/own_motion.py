@@ -22,7 +22,7 @@ from collections import deque
 import numpy as np
 import pinocchio as pin
 
-from pr2_description import ACCELEROMETER_FRAMES, ARM_JOINTS, SIDES, TORSO_JOINT, model
+from pr2_description import ACCELEROMETER_FRAMES, ARM_JOINTS, SIDES, TORSO_JOINT, configuration, model
 
 COMMAND_STALE_S = 0.1    # a command older than this no longer moves its joint (the bridge holds it)
 MIN_DIFFERENCE_S = 0.005  # half the stream's period: two commands closer than this (a late process
@@ -37,10 +37,6 @@ class CommandedMotion:
         self._model = model()
         self._data = self._model.createData()
         self._frames = {side: self._model.getFrameId(ACCELEROMETER_FRAMES[side]) for side in SIDES}
-        self._slots = {}
-        for j in range(1, self._model.njoints):
-            joint = self._model.joints[j]
-            self._slots[self._model.names[j]] = (joint.idx_q, joint.idx_v, joint.nq)
         self._drives = {side: set(ARM_JOINTS[side]) | {TORSO_JOINT} for side in SIDES}
         self._measured: dict[str, float] = {}
         self._commanded: dict[str, tuple[float, float, float]] = {}   # joint: stamp, position, velocity
@@ -59,7 +55,7 @@ class CommandedMotion:
             return
         with self._lock:
             for name, position, velocity in zip(names, positions, velocities):
-                if name in self._slots and math.isfinite(position) and math.isfinite(velocity):
+                if math.isfinite(position) and math.isfinite(velocity):
                     self._commanded[name] = (stamp, position, velocity)
             for side in SIDES:
                 if self._drives[side].intersection(names):
@@ -81,15 +77,13 @@ class CommandedMotion:
             return a0 + (a1 - a0) * (stamp - t0) / (t1 - t0)
 
     def _predict(self, side: str, stamp: float) -> None:
-        q, v = pin.neutral(self._model), np.zeros(self._model.nv)
-        for name, angle in self._measured.items():
-            self._put(q, v, name, angle, 0.0)
-        for name, (when, angle, speed) in self._commanded.items():
-            if stamp - when <= COMMAND_STALE_S:
-                self._put(q, v, name, angle, speed)
         last = self._last.get(side)
         if last is not None and 0.0 <= stamp - last[0] < MIN_DIFFERENCE_S:
             return
+        moving = {name: (angle, speed) for name, (when, angle, speed) in self._commanded.items()
+                  if stamp - when <= COMMAND_STALE_S}
+        q, v = configuration({**self._measured, **{name: angle for name, (angle, _) in moving.items()}},
+                             {name: speed for name, (_, speed) in moving.items()})
         frame = self._frames[side]
         pin.forwardKinematics(self._model, self._data, q, v)
         pin.updateFramePlacement(self._model, self._data, frame)
@@ -106,14 +100,3 @@ class CommandedMotion:
         history.append((stamp, acceleration))
         while history and history[0][0] < stamp - KEEP_S:
             history.popleft()
-
-    def _put(self, q: np.ndarray, v: np.ndarray, name: str, angle: float, speed: float) -> None:
-        slot = self._slots.get(name)
-        if slot is None:
-            return
-        iq, iv, nq = slot
-        if nq == 1:
-            q[iq] = angle
-        else:                      # continuous joint: (cos, sin)
-            q[iq], q[iq + 1] = math.cos(angle), math.sin(angle)
-        v[iv] = speed

@@ -19,6 +19,7 @@ from pr2_description import ACCELEROMETER_FRAMES, ARM_JOINTS, TUCK_PRESETS, conf
 from services.gripper.own_motion import CommandedMotion
 
 
+@pytest.mark.long      # 2+ min at real time; under CPU load the arm's stream stutters and really shakes the hand
 @pytest.mark.timeout(600)
 def test_twenty_free_waves_fire_no_bump_and_every_knock_on_the_wall_does():
     done = subprocess.run([sys.executable, "-m", "rosco.cli", "bench", "tactile", "--json", "-n", "20"],

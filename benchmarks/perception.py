@@ -38,7 +38,7 @@ from rosco.bus import Bus
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT
 from rosco.clock import Clock
 from rosco.frames import FrameError, Transform, TransformBuffer
-from services.perception.cloud import decode_cloud
+from rosco.images import decode_cloud
 
 # Living-room wall tags the robot can face from 1-2 m, and the side of their normal (degrees)
 # that keeps it clear of the room's corners.
@@ -283,7 +283,8 @@ def run(n: int | None = None, quiet: bool = False) -> dict:
             for client in (tags, faces, snaps):
                 client.close()
             scene.close()
-    result: dict = {"benchmark": "perception", "views_per_distance": views, "tag_size_m": 0.10}
+    result: dict = {"benchmark": "perception", "views_per_distance": views, "tag_size_m": 0.10,
+                    "camera_errors": float(os.environ.get("ROSCO_CAMERA_ERRORS") or 1.0)}
     for key in ("1m", "2m"):
         result[f"tag_pos_err_mm_p50_{key}"] = _stat(errors.get(f"pos_{key}", []))
         result[f"tag_pos_err_mm_max_{key}"] = _stat(errors.get(f"pos_{key}", []), np.max)

@@ -44,6 +44,10 @@ services:
     <<: *rosco-service
     command: ["python", "-m", "services.perception"]
     restart: "on-failure:3"  # respawn: true, max_respawns: 3
+  learner:
+    <<: *rosco-service
+    command: ["python", "-m", "learning", "--home", "default"]
+    restart: "on-failure:3"  # respawn: true, max_respawns: 3
   diagnostics:
     <<: *rosco-service
     command: ["python", "-m", "services.diagnostics"]

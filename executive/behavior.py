@@ -166,7 +166,7 @@ class _Checker:
                 outcomes = child.outcomes
         elif block.container and isinstance(spec.get("machine"), dict):
             child = self.machine(spec["machine"], path)
-            if child is not None:
+            if child is not None and not block.runs_child:
                 outcomes = tuple(dict.fromkeys([*child.outcomes, *block.all_outcomes()]))
         if child is None and (block.name == "state_machine" or block.container) or \
                 not isinstance(spec.get("transitions", {}), dict):

@@ -4,10 +4,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import queue
 import sys
 import time
-import uuid
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -16,11 +14,11 @@ from executive.behavior import BehaviorError, load_behavior
 from executive.blocks import Block
 from executive.params import Param, did_you_mean, in_unit_of, limits_text
 from executive.schema import behavior_schema, params_model, product_blocks
-from executive.service import COMMAND_CHANNEL, STATUS_CHANNEL
 from lcmtypes import executive_command_t, executive_status_t, trigger_t
 from rosco.bus import Bus
 from rosco.errors import UserError
 from rosco.launch.config import real_time_factor
+from rosco.runs import COMMAND_CHANNEL, StatusFollower, run_command
 
 EXIT_CODES = {"succeeded": 0, "aborted": 1, "invalid": 2, "preempted": 3}
 OTHER_OUTCOME_EXIT = 4
@@ -100,37 +98,6 @@ def send_trigger(args: argparse.Namespace) -> int:
     return 0
 
 
-class StatusFollower:
-    """Every executive status in arrival order, and the newest one.
-
-    Node changes go out one message per change, so a reader that only looked at the newest
-    message would miss nodes that start and end between two looks (and print them out of order).
-    """
-
-    def __init__(self, bus: Bus) -> None:
-        self.latest: executive_status_t | None = None
-        self._queue: queue.Queue[executive_status_t] = queue.Queue()
-        bus.subscribe(STATUS_CHANNEL, executive_status_t, self._on_status)
-
-    def _on_status(self, msg: executive_status_t) -> None:
-        self.latest = msg
-        self._queue.put(msg)
-
-    def next(self, timeout: float) -> executive_status_t | None:
-        """The next status not yet returned, or None when none arrives within `timeout` s."""
-        try:
-            return self._queue.get(timeout=timeout)
-        except queue.Empty:
-            return None
-
-    def wait(self, timeout: float) -> executive_status_t | None:
-        """The newest status after at most `timeout` s (skipping the ones in between)."""
-        status = self.next(timeout)
-        while status is not None and not self._queue.empty():
-            status = self._queue.get_nowait()
-        return status or self.latest
-
-
 def run_behavior(args: argparse.Namespace) -> int:
     if args.deployment:
         from homes.deployments import DeploymentStore, behavior_path
@@ -166,7 +133,7 @@ def run_behavior(args: argparse.Namespace) -> int:
 
 
 def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None = None, step: bool = False,
-              deployment: str | None = None, home: str = "default") -> str:
+              deployment: str | None = None, home: str = "default", learning_mode: str = "") -> str:
     """Waits for an idle executive and asks it to run `file`; returns the run's id.
 
     The executive reads only files inside its folders (executive.confine): `rosco run` checks
@@ -180,10 +147,7 @@ def start_run(bus: Bus, follower: StatusFollower, file: Path, node: str | None =
     if follower.latest.state != "idle":
         raise UserError(f"the executive is busy with '{follower.latest.behavior}' ({follower.latest.state}): "
                         "`rosco stop` it first")
-    cmd = executive_command_t()
-    cmd.command, cmd.file, cmd.node = ("run_node" if node else "run"), str(file.resolve()), node or ""
-    cmd.step_mode, cmd.run_id = step, uuid.uuid4().hex[:8]
-    cmd.deployment, cmd.home = deployment or "", home
+    cmd = run_command(str(file.resolve()), deployment or "", home, learning_mode, node=node or "", step=step)
     bus.publish(COMMAND_CHANNEL, cmd)
     return cmd.run_id
 

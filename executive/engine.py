@@ -22,6 +22,8 @@ from transitions.extensions.nesting import NestedState
 from executive.behavior import Behavior, Machine, State
 from executive.blocks import BlockContext
 
+CHILD_POLL_S = 0.05     # how soon a runs_child container's cancel reaches its child machine
+
 NestedState.separator = "/"
 log = logging.getLogger("rosco.executive")
 
@@ -63,6 +65,7 @@ class Executor:
         self._step_mode = step_mode
         self._step_gate = threading.Semaphore(0)
         self._stopping = threading.Event()
+        self._children: dict[str, Executor] = {}     # runs_child containers' child machines, running now
         self.outcome: str | None = None
         self.reason = ""
         self.model = _Model()
@@ -78,7 +81,7 @@ class Executor:
             path = f"{prefix}/{name}" if prefix else name
             entry: dict[str, Any] = {"name": name, "on_enter": self._entered(path, state),
                                      "on_exit": self._exited(path)}
-            if state.child is not None:
+            if state.child is not None and not state.block.runs_child:
                 entry["children"] = self._compile(state.child, path)
                 entry["initial"] = state.child.start
             states.append(entry)
@@ -95,7 +98,7 @@ class Executor:
                 dest = target if target in machine.states else f"@{target}"
                 out.append({"trigger": f"{path}:{outcome}", "source": path,
                             "dest": f"{prefix}/{dest}" if prefix else dest})
-            if state.child is not None:
+            if state.child is not None and not state.block.runs_child:
                 out.extend(self._transitions(state.child, path))
         return out
 
@@ -151,6 +154,8 @@ class Executor:
             node.status, node.started = "active", self.services.clock.now()   # its time starts now
             self._publish(node)
         ctx = BlockContext(task.path, state.name, task.cancelled, self.services, log)
+        if state.block.runs_child and state.child is not None:
+            ctx.run_child = self._child_runner(task, state.child)
         try:
             outcome = "preempted" if task.cancelled.is_set() else state.block().run(ctx, state.params)
         except Exception as exc:  # a block's failure aborts its node, never the executive
@@ -166,6 +171,40 @@ class Executor:
         self._finish_node(task.path, outcome)
         self._events.put((task.path, outcome))
 
+    def _child_runner(self, task: _Task, machine: Machine) -> Callable[[], str]:
+        """Runs a runs_child container's machine as a nested run: its nodes report under the
+        container's path, and the container's cancel (its own end, stop) preempts it."""
+        def run_child() -> str:
+            child = Executor(Behavior(self.behavior.name, "", machine, self.behavior.path), self.services,
+                             step_mode=self._step_mode, on_status=lambda _c, node: self._relay(task.path, node))
+            with self._lock:
+                self._children[task.path] = child
+            done = threading.Event()
+
+            def forward_cancel() -> None:
+                while not done.wait(CHILD_POLL_S):
+                    if task.cancelled.is_set():
+                        child.stop()
+                        return
+            watcher = threading.Thread(target=forward_cancel, daemon=True, name=f"cancel-{task.path}")
+            watcher.start()
+            try:
+                return child.run()
+            finally:
+                done.set()
+                with self._lock:
+                    self._children.pop(task.path, None)
+        return run_child
+
+    def _relay(self, prefix: str, node: NodeStatus | None) -> None:
+        if node is None:
+            return
+        path = f"{prefix}/{node.path}"
+        relayed = self.nodes[path]
+        for name in ("status", "outcome", "started", "duration_s", "reason"):
+            setattr(relayed, name, getattr(node, name))
+        self._publish(relayed)
+
     def _finish_node(self, path: str, outcome: str) -> None:
         node = self.nodes[path]
         if node.status == "done":
@@ -179,7 +218,10 @@ class Executor:
     # -- running ----------------------------------------------------------------
     @property
     def active_path(self) -> str:
-        return str(self.model.state)
+        path = str(self.model.state)
+        with self._lock:
+            child = self._children.get(path)
+        return f"{path}/{child.active_path}" if child is not None else path
 
     def run(self) -> str:
         """Runs to a behavior outcome on this thread (the engine thread)."""
@@ -202,7 +244,7 @@ class Executor:
             path = f"{path}/{name}" if path else name
             state = machine.states[name]
             self._entered(path, state)()
-            if state.child is None:
+            if state.child is None or state.block.runs_child:
                 return
             machine = state.child
 
@@ -216,11 +258,20 @@ class Executor:
 
     def step(self) -> None:
         """In step mode: lets the next node start."""
-        self._step_gate.release()
+        with self._lock:
+            children = list(self._children.values())
+        for child in children:
+            child.step()
+        if not children:
+            self._step_gate.release()
 
     def resume(self) -> None:
         """Leaves step mode: the rest runs on its own."""
         self._step_mode = False
+        with self._lock:
+            children = list(self._children.values())
+        for child in children:
+            child.resume()
         self._step_gate.release()
 
     def _publish(self, node: NodeStatus | None) -> None:

@@ -19,10 +19,10 @@ from executive.services import Services
 from lcmtypes import executive_command_t, executive_status_t, node_status_t
 from rosco.errors import UserError
 from rosco.process import ProcessContext
+from rosco.runs import COMMAND_CHANNEL, STATUS_CHANNEL
 
 STATUS_PERIOD_S = 0.5
 TAG_SEARCH_S = 10.0
-COMMAND_CHANNEL, STATUS_CHANNEL = "executive/command", "executive/status"
 
 
 class ExecutiveService:
@@ -72,6 +72,12 @@ class ExecutiveService:
         except UserError as err:
             self._set(state="idle", last_outcome="invalid", reason=str(err))
             return
+        if cmd.learning_mode not in ("", "train", "execute"):
+            self._set(state="idle", last_outcome="invalid",
+                      reason=f"executive command 'run': field 'learning_mode' is {cmd.learning_mode!r}: "
+                             f"use train, execute or leave it empty")
+            return
+        self.services.learning_mode = cmd.learning_mode
         if cmd.deployment:
             problem = self._bind_task_frame(cmd.deployment, cmd.home or "default")
             if problem:

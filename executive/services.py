@@ -30,6 +30,7 @@ class Services:
         self._named: dict[str, tuple[str, Transform]] = {}
         self._stop = threading.Event()
         self._republisher: threading.Thread | None = None
+        self.learning_mode = ""     # the run's override of every learning node's mode ("" = as written)
 
     @property
     def frames(self) -> TransformBuffer:
@@ -67,6 +68,11 @@ class Services:
                 self._republisher.start()
         self.frames.add(parent, name, self.clock.now(), transform, is_static=True)
         self._send_named([name])
+
+    def named_frame(self, name: str) -> tuple[str, Transform] | None:
+        """A named frame's parent and pose, as last set (None: never set)."""
+        with self._lock:
+            return self._named.get(name)
 
     def _send_named(self, names: list[str]) -> None:
         utime = self.clock.now_utime()

@@ -16,11 +16,11 @@ class executive_command_t(object):
     "stop" (preempt the run), "step" (let the next node start), "continue" (leave step mode).
     """
 
-    __slots__ = ["header", "command", "file", "node", "step_mode", "run_id", "deployment", "home"]
+    __slots__ = ["header", "command", "file", "node", "step_mode", "run_id", "deployment", "home", "learning_mode"]
 
-    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "boolean", "string", "string", "string"]
+    __typenames__ = ["lcmtypes.header_t", "string", "string", "string", "boolean", "string", "string", "string", "string"]
 
-    __dimensions__ = [None, None, None, None, None, None, None, None]
+    __dimensions__ = [None, None, None, None, None, None, None, None, None]
 
     def __init__(self):
         self.header = lcmtypes.header_t()
@@ -59,6 +59,12 @@ class executive_command_t(object):
         LCM Type: string
         """
 
+        self.learning_mode = ""
+        """
+        the home whose deployments to use
+        LCM Type: string
+        """
+
 
     def encode(self):
         buf = BytesIO()
@@ -94,6 +100,10 @@ class executive_command_t(object):
         buf.write(struct.pack('>I', len(__home_encoded)+1))
         buf.write(__home_encoded)
         buf.write(b"\0")
+        __learning_mode_encoded = self.learning_mode.encode('utf-8')
+        buf.write(struct.pack('>I', len(__learning_mode_encoded)+1))
+        buf.write(__learning_mode_encoded)
+        buf.write(b"\0")
 
     @staticmethod
     def decode(data: bytes):
@@ -122,13 +132,15 @@ class executive_command_t(object):
         self.deployment = buf.read(__deployment_len)[:-1].decode('utf-8', 'replace')
         __home_len = struct.unpack('>I', buf.read(4))[0]
         self.home = buf.read(__home_len)[:-1].decode('utf-8', 'replace')
+        __learning_mode_len = struct.unpack('>I', buf.read(4))[0]
+        self.learning_mode = buf.read(__learning_mode_len)[:-1].decode('utf-8', 'replace')
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if executive_command_t in parents: return 0
         newparents = parents + [executive_command_t]
-        tmphash = (0xd74bf745575d545b+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0xd54453809012556e+ lcmtypes.header_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -12,7 +12,7 @@ import lcmtypes
 class rgbd_snapshot_result_t(object):
     """
     cloud holds an encoded point_cloud_t (fingerprint included) in `frame`:
-    point_cloud_t.decode reads it, services.perception.cloud.decode_cloud reads
+    point_cloud_t.decode reads it, rosco.images.decode_cloud reads
     it fast into numpy. Pixels without depth have no point.
     """
 

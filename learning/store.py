@@ -27,6 +27,7 @@ import json
 import math
 import re
 import sqlite3
+import threading
 import time
 import uuid
 from contextlib import contextmanager
@@ -110,6 +111,7 @@ CREATE TABLE scans (
     feature_dim INTEGER NOT NULL CHECK (feature_dim >= 0),
     positions BLOB NOT NULL CHECK (length(positions) = candidates * 3 * 4),
     features BLOB NOT NULL CHECK (length(features) = candidates * feature_dim * 4),
+    pixels BLOB CHECK (pixels IS NULL OR length(pixels) = candidates * 2 * 4),
     CHECK ((base_x IS NULL) = (base_y IS NULL) AND (base_y IS NULL) = (base_yaw IS NULL)),
     FOREIGN KEY (action_id, basis_version) REFERENCES pca_bases (action_id, version)
 ) STRICT;
@@ -198,6 +200,7 @@ class Scan:
     practice_pose: int | None           # the order of the practice pose this view followed
     base_pose: tuple[float, float, float] | None     # where the robot stood: x, y (m), yaw (rad) on the map
     images: dict[str, str]              # image name ("rgb.jpg") -> file relative to the images folder
+    has_pixels: bool = False            # each candidate's (u, v) in the scan's high-resolution image is stored
 
 
 @dataclass(frozen=True)
@@ -357,17 +360,24 @@ class LearnerStore:
         self.folder = (root or rosco_home() / "learning") / home
         self.path = self.folder / DATABASE_FILE
         self.images = self.folder / IMAGES_DIR
-        self._db: sqlite3.Connection | None = None
+        # One connection per thread (sqlite3 connections belong to the thread that made them):
+        # the learner process answers its actions on several threads.
+        self._local = threading.local()
+        self._connections: list[sqlite3.Connection] = []
+        self._lock = threading.Lock()
+        self._closed = False
         try:
             make_folder(self.folder)
         except OSError as err:
             raise LearnerStoreError(f"cannot create the learner's folder {self.folder}: {err.strerror}") from None
-        self._db = self._open()
+        self._connection()
 
     def close(self) -> None:
-        if self._db is not None:
-            self._db.close()
-            self._db = None
+        with self._lock:
+            self._closed = True
+            for db in self._connections:
+                db.close()
+            self._connections.clear()
 
     def __enter__(self) -> "LearnerStore":
         return self
@@ -443,11 +453,12 @@ class LearnerStore:
     def add_scan(self, action: str, positions: Any, features: Any = None, *,
                  images: Mapping[str, bytes] | None = None, stamp: float | None = None,
                  practice_pose: int | None = None, base_pose: Sequence[float] | None = None,
-                 basis_version: int | None = None) -> Scan:
+                 basis_version: int | None = None, pixels: Any = None) -> Scan:
         """A capture's candidates (positions (n, 3) in the task frame, features (n, d); stored as
         float32) and its images ({"rgb.jpg": bytes, ...}). The image files are written first, each
         atomically, then the scan's rows in one transaction. A scan following a practice pose
-        starts that pose's new view (visits + 1, labels_this_view 0)."""
+        starts that pose's new view (visits + 1, labels_this_view 0). `pixels` (n, 2): where each
+        candidate is in the scan's image, for overlays."""
         points = _array(positions, FEATURES, "the candidates' positions", 2)
         if points.shape[1:] != (3,):
             raise LearnerStoreError(f"the candidates' positions must be (n, 3), got {points.shape}")
@@ -455,6 +466,9 @@ class LearnerStore:
                   _array(features, FEATURES, "the candidates' features", 2))
         if len(values) != len(points):
             raise LearnerStoreError(f"{len(points)} candidate positions but {len(values)} feature vectors")
+        uv = None if pixels is None else _array(pixels, FEATURES, "the candidates' pixels", 2)
+        if uv is not None and uv.shape != (len(points), 2):
+            raise LearnerStoreError(f"the candidates' pixels must be ({len(points)}, 2), got {uv.shape}")
         at = _stamp(stamp)
         practice_pose = None if practice_pose is None else _index(practice_pose, "the practice pose's order")
         basis_version = None if basis_version is None else _index(basis_version, "the PCA basis version")
@@ -487,9 +501,9 @@ class LearnerStore:
                     self._basis_id(db, action, action_id, basis_version)
                 scan_id = db.execute(
                     "INSERT INTO scans (action_id, stamp, practice_pose_id, base_x, base_y, base_yaw, basis_version,"
-                    " candidates, feature_dim, positions, features) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    " candidates, feature_dim, positions, features, pixels) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (action_id, at, pose_id, *(base or (None, None, None)), basis_version, len(points),
-                     values.shape[1], _blob(points), _blob(values))).lastrowid
+                     values.shape[1], _blob(points), _blob(values), None if uv is None else _blob(uv))).lastrowid
                 db.executemany("INSERT INTO scan_images (scan_id, name, file, size, sha256) VALUES (?, ?, ?, ?, ?)",
                                [(scan_id, *w) for w in written])
                 if pose_id is not None:
@@ -517,6 +531,12 @@ class LearnerStore:
             row = self._scan_row(db, scan_id, "candidates, feature_dim, positions, features")
             n, d = row["candidates"], row["feature_dim"]
             return _unblob(row["positions"], FEATURES, (n, 3)), _unblob(row["features"], FEATURES, (n, d))
+
+    def pixels(self, scan_id: int) -> np.ndarray | None:
+        """Each candidate's (u, v) in the scan's image (n, 2), float32; None if not stored."""
+        with self._read() as db:
+            row = self._scan_row(db, scan_id, "candidates, pixels")
+            return None if row["pixels"] is None else _unblob(row["pixels"], FEATURES, (row["candidates"], 2))
 
     def image_path(self, scan_id: int, image: str) -> Path:
         found = self.scan(scan_id).images
@@ -827,9 +847,16 @@ class LearnerStore:
 
     # -- internals -----------------------------------------------------------------------
     def _connection(self) -> sqlite3.Connection:
-        if self._db is None:
-            raise LearnerStoreError(f"the learner database {self.path} was closed")
-        return self._db
+        with self._lock:
+            if self._closed:
+                raise LearnerStoreError(f"the learner database {self.path} was closed")
+        db = getattr(self._local, "db", None)
+        if db is None:
+            db = self._open()
+            with self._lock:
+                self._connections.append(db)
+            self._local.db = db
+        return db
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Connection]:
@@ -872,7 +899,7 @@ class LearnerStore:
 
     def _open(self) -> sqlite3.Connection:
         try:
-            db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None)
+            db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None, check_same_thread=False)
         except sqlite3.Error as err:
             raise self._error(err) from err
         try:
@@ -954,7 +981,7 @@ class LearnerStore:
     def _scan(self, db: sqlite3.Connection, scan_id: int) -> Scan:
         row = db.execute(
             "SELECT s.id, a.name, s.stamp, s.candidates, s.feature_dim, s.basis_version, p.ord, "
-            "s.base_x, s.base_y, s.base_yaw FROM scans s JOIN actions a ON a.id = s.action_id "
+            "s.base_x, s.base_y, s.base_yaw, s.pixels IS NOT NULL AS has_pixels FROM scans s JOIN actions a ON a.id = s.action_id "
             "LEFT JOIN practice_poses p ON p.id = s.practice_pose_id WHERE s.id = ?", (scan_id,)).fetchone()
         if row is None:
             raise LearnerStoreError(f"no scan {scan_id!r} in the learner database {self.path}")
@@ -962,7 +989,7 @@ class LearnerStore:
                                                  (scan_id,))}
         base = None if row["base_x"] is None else (row["base_x"], row["base_y"], row["base_yaw"])
         return Scan(row["id"], row["name"], row["stamp"], row["candidates"], row["feature_dim"], row["basis_version"],
-                    row["ord"], base, images)
+                    row["ord"], base, images, bool(row["has_pixels"]))
 
     def _practice_pose_id(self, db: sqlite3.Connection, action: str, action_id: int, order: int) -> int:
         row = db.execute("SELECT id FROM practice_poses WHERE action_id = ? AND ord = ?",
@@ -1017,3 +1044,32 @@ def _row_to_action(row: sqlite3.Row) -> Action:
 def _row_to_label(row: sqlite3.Row, action: str) -> Label:
     return Label(row["n"], action, row["scan_id"], row["candidate"], (row["x"], row["y"], row["z"]), row["label"],
                  row["source"], row["stamp"], json.loads(row["reading"]))
+
+
+def open_store(home: str) -> LearnerStore:
+    """The home's store, if it has one: opening a store creates it, and a mistyped --home should
+    not leave an empty database behind."""
+    check_name(home, "home name")
+    root = rosco_home() / "learning"
+    path = root / home / DATABASE_FILE
+    if not path.is_file():
+        homes = sorted(p.parent.name for p in root.glob(f"*/{DATABASE_FILE}"))
+        hint = (f"homes with one: {', '.join(homes)}: pass --home NAME" if homes else
+                f"nothing has been learned under $ROSCO_HOME ({rosco_home()}) yet: practise first: "
+                f"`rosco learn practice ACTION`")
+        raise UserError(f"home '{home}' has no learner store ({path}); {hint}")
+    return LearnerStore(home)
+
+
+def check_action(store: LearnerStore, action: str) -> None:
+    """A one-line error naming the action, the home and the actions it does have."""
+    known = [a.name for a in store.actions()]
+    if action in known:
+        return
+    if not known:
+        raise UserError(f"no learning action '{action}' in home '{store.home}': it has none yet: "
+                        f"create one with `rosco learn init`, or pass --home")
+    close = difflib.get_close_matches(action, known, n=1, cutoff=0.5)
+    guess = f"did you mean '{close[0]}'? " if close else ""
+    raise UserError(f"no learning action '{action}' in home '{store.home}': {guess}known: {', '.join(known)} "
+                    f"(or pass --home)")

@@ -142,8 +142,26 @@ RGBD_SNAPSHOT = ActionSpec("perception/snapshot", lcmtypes.rgbd_snapshot_goal_t,
                            description="registered RGB, depth (and hi-res RGB) with the point cloud in any frame")
 PERCEPTION_ACTIONS: tuple[ActionSpec, ...] = (DETECT_TAGS, DETECT_FACE, RGBD_SNAPSHOT)
 
+_LEARN_CLIENTS = ("rosco learn", "experiments")
+LEARN_INIT = ActionSpec("learner/init", lcmtypes.learn_init_goal_t, lcmtypes.learn_feedback_t,
+                        lcmtypes.learn_init_result_t, server="learner", clients=_LEARN_CLIENTS,
+                        description="a new action: a behavior at a deployment, its verification, its complement")
+LEARN_CLASSIFY = ActionSpec("learner/classify", lcmtypes.learn_classify_goal_t, lcmtypes.learn_feedback_t,
+                            lcmtypes.learn_classify_result_t, server="learner", clients=("executive",),
+                            description="scan and pick where to act: the active query (train) or the best point")
+LEARN_REPORT = ActionSpec("learner/report_result", lcmtypes.learn_report_goal_t, lcmtypes.learn_feedback_t,
+                          lcmtypes.learn_report_result_t, server="learner", clients=("executive",),
+                          description="a try ended: verify it from the sensors, label it, retrain")
+LEARN_PRACTICE = ActionSpec("learner/practice", lcmtypes.learn_practice_goal_t, lcmtypes.learn_feedback_t,
+                            lcmtypes.learn_practice_result_t, server="learner", clients=_LEARN_CLIENTS,
+                            description="practise an action and its complement from the practice poses")
+LEARN_STATUS = ActionSpec("learner/status", lcmtypes.learn_status_goal_t, lcmtypes.learn_feedback_t,
+                          lcmtypes.learn_status_result_t, server="learner", clients=_LEARN_CLIENTS,
+                          description="the learner's actions: labels, classifier, stop reason")
+LEARN_ACTIONS: tuple[ActionSpec, ...] = (LEARN_INIT, LEARN_CLASSIFY, LEARN_REPORT, LEARN_PRACTICE, LEARN_STATUS)
+
 ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, BENCH_NOOP_THREADED, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,
-                                   *BASE_ACTIONS, *PERCEPTION_ACTIONS)
+                                   *BASE_ACTIONS, *PERCEPTION_ACTIONS, *LEARN_ACTIONS)
 
 # The sim bridge's nominal rates, in sim time. Physics, PyBullet's joint motors (the servo
 # loops) and the bridge's tick (commands in) run at PHYSICS_HZ. (PyBullet's sub-steps would

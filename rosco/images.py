@@ -6,8 +6,13 @@ them should import another to read a picture.
 """
 from __future__ import annotations
 
+import struct
+from io import BytesIO
+
 import cv2
 import numpy as np
+
+from lcmtypes import header_t, point_cloud_t
 
 
 def encode_rgb(rgb: np.ndarray, quality: int = 85) -> bytes:
@@ -46,3 +51,31 @@ def decode_depth(data: bytes) -> np.ndarray:
     if mm is None or mm.dtype != np.uint16 or mm.ndim != 2:
         raise ValueError("not a 16-bit single-channel PNG")
     return mm.astype(np.float32) / 1000.0
+
+
+# Clouds travel as encoded `point_cloud_t` bytes. lcm-gen's Python packs and unpacks such arrays
+# one point at a time (~0.2 s for 77,000 points); these write and read the very same bytes with
+# numpy in a few milliseconds, and `point_cloud_t.decode` still reads them (lcm-spy, other languages).
+def encode_cloud(header: header_t, xyz: np.ndarray, rgb: np.ndarray) -> bytes:
+    """The bytes point_cloud_t.encode() would make of these points."""
+    buf = BytesIO()
+    buf.write(point_cloud_t._get_packed_fingerprint())
+    header._encode_one(buf)
+    buf.write(struct.pack(">i", len(xyz)))
+    buf.write(np.ascontiguousarray(xyz, dtype=">f4").tobytes())
+    buf.write(np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
+    return buf.getvalue()
+
+
+def decode_cloud(data: bytes) -> tuple[header_t, np.ndarray, np.ndarray]:
+    """(header, XYZ float32 N x 3, RGB uint8 N x 3) of an encoded point_cloud_t."""
+    buf = BytesIO(data)
+    if buf.read(8) != point_cloud_t._get_packed_fingerprint():
+        raise ValueError("not an encoded point_cloud_t")
+    header = header_t._decode_one(buf)
+    (n,) = struct.unpack(">i", buf.read(4))
+    if n < 0 or len(data) - buf.tell() != 15 * n:
+        raise ValueError(f"a point_cloud_t of {n} points cannot be {len(data)} bytes long")
+    xyz = np.frombuffer(buf.read(12 * n), dtype=">f4").reshape(n, 3).astype(np.float32)
+    rgb = np.frombuffer(buf.read(3 * n), dtype=np.uint8).reshape(n, 3)
+    return header, xyz, rgb

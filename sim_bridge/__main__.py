@@ -42,6 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lighting-variation", type=float, default=1.0,
                         help="how much this run's light differs from the nominal one, drawn from --seed "
                              "(0: none; default 1)")
+    parser.add_argument("--camera-errors", type=float, default=float(os.environ.get("ROSCO_CAMERA_ERRORS") or 1.0),
+                        help="how far the head camera is off its calibration (mount, intrinsics) and how noisy its "
+                             "images are, drawn from --seed, as a multiple of docs/sim_bridge.md's magnitudes "
+                             "(0: exact and noise-free; default 1, or $ROSCO_CAMERA_ERRORS)")
     args = parser.parse_args(argv)
     try:
         args.rtf = parse_rtf(args.rtf)
@@ -55,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         bridge = SimBridge(ctx.bus, home=args.home, seed=args.seed, gui=args.gui,
                            stream_hz=args.stream_hz, start_room=args.start_room, start_pose=args.start_pose,
-                           lighting_variation=args.lighting_variation, start_holding=args.start_holding)
+                           lighting_variation=args.lighting_variation, start_holding=args.start_holding,
+                           camera_errors=args.camera_errors)
     except UserError as err:     # e.g. every problem of the home's files, one line each
         for line in str(err).splitlines():
             print(f"sim_bridge: error: {line}", file=sys.stderr)

@@ -124,7 +124,8 @@ class SimBridge:
 
     def __init__(self, bus: Bus | None, home: str = "default", seed: int = 0, gui: bool = False,
                  stream_hz: float = 0.0, start_room: str | None = None, start_pose: str | None = None,
-                 lighting_variation: float = 1.0, start_holding: str | None = None) -> None:
+                 lighting_variation: float = 1.0, start_holding: str | None = None,
+                 camera_errors: float = 1.0) -> None:
         self.bus = bus
         self.dt = 1.0 / PHYSICS_HZ
         self.rng = np.random.default_rng(seed)
@@ -134,6 +135,8 @@ class SimBridge:
         self.home = Home(self.client, home, seed)
         # Each run's light differs a little (direction, brightness, colour), drawn from its seed.
         self.lighting = camera.LightingVariation.draw(seed, lighting_variation)
+        # And its head camera is off its calibration a little, with noisy images (docs/sim_bridge.md).
+        self.camera_errors = camera.CameraErrors.draw(seed, camera_errors)
         start = self.start_pose = self._start(start_pose)
         self.pr2 = robot.load_pr2(self.client, (start.x, start.y, 0.0), start.yaw)
         self._configure_robot()
@@ -505,8 +508,11 @@ class SimBridge:
         model = camera.HEAD_RGBD if camera_name == "head_rgbd" else camera.HEAD_HIRES
         optical = self.pr2.link_index[HEAD_CAMERA_FRAME]
         state = p.getLinkState(self.pr2.body_id, optical, computeForwardKinematics=1, physicsClientId=self.client)
-        xyz, quat = state[4], state[5]
-        rendered = camera.render(self.client, model, xyz, quat, camera.lighting_at(self.home, xyz, self.lighting), with_depth)
+        xyz, quat = state[4], state[5]       # where the URDF (and so tf) says the camera is
+        true_xyz, true_quat = self.camera_errors.true_pose(xyz, quat)
+        rendered = camera.render(self.client, self.camera_errors.true_model(model), true_xyz, true_quat,
+                                 camera.lighting_at(self.home, true_xyz, self.lighting), with_depth)
+        rendered = self.camera_errors.add_noise(rendered, self.rng)
         base_xyz, base_quat = p.getBasePositionAndOrientation(self.pr2.body_id, physicsClientId=self.client)
         inv_xyz, inv_quat = p.invertTransform(base_xyz, base_quat)
         rel_xyz, rel_quat = p.multiplyTransforms(inv_xyz, inv_quat, xyz, quat)

@@ -102,6 +102,76 @@ class LightingVariation:
 NO_VARIATION = LightingVariation()
 
 
+@dataclass(frozen=True)
+class CameraErrors:
+    """How the simulated head camera differs from what the robot believes of it, drawn once per
+    run from its seed, and the noise of every image.
+
+    A real PR2's head camera is calibrated by hand, once: its mount on the head is off the URDF's
+    by a fraction of a degree and a few millimetres, and the Kinect's default intrinsics are off
+    its true ones by about a percent. tf and camera_info carry the nominal values, so every 3D
+    point the robot derives from an image is off by about a centimetre at 1.5 m, as a real tag
+    tracker on a real head camera is. Images carry sensor noise; depth noise grows with the
+    square of the distance (Khoshelham and Elberink 2012: ~1.5 mm at 1 m, ~4 cm at 5 m).
+    """
+
+    mount_rotation_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)   # rotation vector, optical frame
+    mount_translation_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # in the optical frame
+    focal_scale: float = 1.0          # true fx, fy = nominal × this
+    principal_shift_px: tuple[float, float] = (0.0, 0.0)   # true (cx, cy) - nominal, at 640x480
+    rgb_noise: float = 0.0            # grey levels, σ per pixel and channel
+    depth_noise_m_per_m2: float = 0.0  # σ = this × depth²
+
+    # The magnitudes at scale 1 (σ of each drawn error): --camera-errors scales them all.
+    ROTATION_SIGMA_RAD = math.radians(0.3)    # per axis: ~0.5° in all
+    TRANSLATION_SIGMA_M = 0.003               # per axis
+    FOCAL_SIGMA = 0.01
+    PRINCIPAL_SIGMA_PX = 3.0
+    RGB_NOISE = 2.0
+    DEPTH_NOISE_M_PER_M2 = 0.0015
+
+    @classmethod
+    def draw(cls, seed: int, scale: float = 1.0) -> "CameraErrors":
+        rng = np.random.default_rng([seed, 0xCA3])
+        if scale <= 0.0:
+            return cls()
+        rotation = rng.normal(0.0, cls.ROTATION_SIGMA_RAD * scale, 3)
+        translation = rng.normal(0.0, cls.TRANSLATION_SIGMA_M * scale, 3)
+        focal = 1.0 + rng.normal(0.0, cls.FOCAL_SIGMA * scale)
+        shift = rng.normal(0.0, cls.PRINCIPAL_SIGMA_PX * scale, 2)
+        return cls(tuple(map(float, rotation)), tuple(map(float, translation)), float(focal),
+                   (float(shift[0]), float(shift[1])), cls.RGB_NOISE * scale, cls.DEPTH_NOISE_M_PER_M2 * scale)
+
+    def true_model(self, model: CameraModel) -> CameraModel:
+        """The intrinsics the camera really has (its image is rendered with these)."""
+        k = model.width / 640.0           # the high-resolution camera: the same error in its pixels
+        return replace(model, fx=model.fx * self.focal_scale, fy=model.fy * self.focal_scale,
+                       cx=model.cx + k * self.principal_shift_px[0], cy=model.cy + k * self.principal_shift_px[1])
+
+    def true_pose(self, xyz: tuple[float, float, float], quat: tuple[float, float, float, float]
+                  ) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """Where the optical frame really is, given where the URDF puts it."""
+        angle = float(np.linalg.norm(self.mount_rotation_rad))
+        axis = np.asarray(self.mount_rotation_rad) / angle if angle > 0 else np.array([1.0, 0.0, 0.0])
+        offset_quat = (*(axis * math.sin(angle / 2)), math.cos(angle / 2))
+        return p.multiplyTransforms(xyz, quat, self.mount_translation_m, offset_quat)
+
+    def add_noise(self, rendered: "Rendered", rng: np.random.Generator) -> "Rendered":
+        rgb = rendered.rgb
+        if self.rgb_noise > 0:
+            noisy = rgb.astype(np.float32) + rng.normal(0.0, self.rgb_noise, rgb.shape).astype(np.float32)
+            rgb = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        depth = rendered.depth_m
+        if depth is not None and self.depth_noise_m_per_m2 > 0:
+            seen = depth > 0
+            noise = rng.normal(0.0, 1.0, depth.shape).astype(np.float32) * self.depth_noise_m_per_m2 * depth ** 2
+            depth = np.where(seen, np.maximum(depth + noise, 0.0), 0.0).astype(np.float32)
+        return Rendered(rgb, depth)
+
+
+NO_CAMERA_ERRORS = CameraErrors()
+
+
 def lighting_at(home: "Home", xyz: tuple[float, float, float] | np.ndarray,
                 variation: LightingVariation = NO_VARIATION) -> Lighting:
     """The light a camera at `xyz` sees: its room's lamp on or off (outside every room: on)."""

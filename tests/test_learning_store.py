@@ -4,6 +4,7 @@ from its last committed label with nothing lost and no corrupt row."""
 from __future__ import annotations
 
 import math
+import threading
 import os
 import random
 import selectors
@@ -117,6 +118,12 @@ def test_scans_keep_their_candidates_bit_exact_and_their_images_as_files(store: 
         store.add_scan("light_on", features, features)
     with pytest.raises(LearnerStoreError, match="40 candidate positions but 39 feature vectors"):
         store.add_scan("light_on", positions, features[:-1])
+    assert store.pixels(scan.id) is None and not scan.has_pixels
+    pixels = (positions[:, :2] * 100).astype(np.float32)
+    with_pixels = store.add_scan("light_on", positions, features, pixels=pixels)
+    assert with_pixels.has_pixels and bits(store.pixels(with_pixels.id)) == bits(pixels)
+    with pytest.raises(LearnerStoreError, match=r"pixels must be \(40, 2\)"):
+        store.add_scan("light_on", positions, features, pixels=pixels[:-1])
 
 
 def test_a_scan_that_cannot_be_stored_leaves_no_image_file(store: LearnerStore):
@@ -474,3 +481,25 @@ def test_an_interrupted_atomic_write_leaves_the_old_file_or_the_new_one_never_a_
         assert len(data) == 8 << 20 and data in (b"\1" * (8 << 20), b"\2" * (8 << 20))
         for leftover in path.parent.iterdir():
             assert leftover == path or is_temporary(leftover)
+
+
+def test_threads_share_one_store_each_on_its_own_connection(store: LearnerStore):
+    """The learner answers its actions on several threads: every one of them can use the store
+    (sqlite3 refuses a connection made on another thread), and close() ends them all."""
+    errors: list[BaseException] = []
+
+    def add_pose(i: int) -> None:
+        try:
+            store.add_practice_pose("light_on", (float(i), 0.0, 0.0))
+        except BaseException as err:   # noqa: BLE001 - the assertion below reports it
+            errors.append(err)
+    threads = [threading.Thread(target=add_pose, args=(i,)) for i in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors
+    assert sorted(p.pose[0] for p in store.practice_poses("light_on")) == [0.0, 1.0, 2.0, 3.0]
+    store.close()
+    with pytest.raises(LearnerStoreError, match="was closed"):
+        store.actions()

@@ -27,7 +27,7 @@ from rosco.cli import main as rosco
 from rosco.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from rosco.clock import Clock
 from rosco.frames import Transform
-from services.perception.cloud import decode_cloud
+from rosco.images import decode_cloud
 from services.perception.service import TAGS_CHANNEL
 from tests.support import Processes, wait_for
 
@@ -59,7 +59,9 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> Iterator[World]:
     env = {"LCM_DEFAULT_URL": url, "ROSCO_HOME": str(tmp_path_factory.mktemp("rosco_home"))}
     processes = Processes()
     try:
-        processes.python("-m", "sim_bridge", "--rtf", "2", env=env)
+        # The detector's own accuracy: the camera exactly where its calibration says, without
+        # noise (tests/test_camera_errors.py and `rosco bench perception` measure it with them).
+        processes.python("-m", "sim_bridge", "--rtf", "2", "--camera-errors", "0", env=env)
         processes.python("-m", "services.robot_state", env=env)
         processes.python("-m", "services.perception", env=env)
         with Bus("perception-test", url) as bus:

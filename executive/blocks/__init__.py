@@ -11,7 +11,7 @@ import pkgutil
 import threading
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 from executive.params import Param
 
@@ -28,6 +28,7 @@ class BlockContext:
     services: Any                   # executive.services.Services: lazily made action clients
     log: Any
     reason: list[str] = field(default_factory=list)   # why it ended as it did, for the status and the run's output
+    run_child: Callable[[], str] | None = None        # a `runs_child` container's child machine: run it, get its outcome
 
     def abort(self, why: str) -> str:
         self.reason.append(why)
@@ -52,6 +53,8 @@ class Block(ABC):
     params: ClassVar[tuple[Param, ...]] = ()
     outcomes: ClassVar[tuple[str, ...]] = ()     # beyond succeeded/aborted/preempted
     container: ClassVar[bool] = False             # holds a child machine (gripper_event, learning)
+    runs_child: ClassVar[bool] = False            # a container that runs its child itself, as a step of its own
+                                                  # (learning: classify, run the child, verify); its outcomes are its own
     makes_frame: ClassVar[bool] = False           # creates a frame named after the node
     poses: ClassVar[dict[str, dict[str, float]]] = {}   # arm poses it moves to, radians by joint (`rosco blocks NAME`)
 

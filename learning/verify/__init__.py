@@ -106,6 +106,12 @@ def verifier(name: str) -> Verifier:
     return VERIFIERS[name]
 
 
+def names() -> list[str]:
+    """Every verification function's name, sorted."""
+    _load()
+    return sorted(VERIFIERS)
+
+
 def _load() -> None:
     """Imports every module of this package: each registers its function."""
     import importlib

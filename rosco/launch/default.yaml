@@ -40,6 +40,13 @@ processes:
     respawn: true
     respawn_delay: 1.0
     max_respawns: 3
+  - name: learner
+    module: learning
+    # The home's learner database: $ROSCO_HOME/learning/default/learner.sqlite.
+    args: ["--home", "default"]
+    respawn: true
+    respawn_delay: 1.0
+    max_respawns: 3
   - name: diagnostics
     module: services.diagnostics
     respawn: true

@@ -48,9 +48,9 @@ from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, SNAPSHOT, WA
 from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
-from rosco.images import decode_depth, decode_rgb
+from rosco.images import decode_depth, decode_rgb, encode_cloud
 from rosco.process import ProcessContext
-from services.perception.cloud import cloud_in_frame, encode_cloud
+from services.perception.cloud import cloud_in_frame
 from services.perception.faces import FaceDetector
 from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, reproject_pixels
 

@@ -8,9 +8,7 @@ kept; run executes an action's behavior where the learner predicts success.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import time
 from pathlib import Path
 from typing import Any
 
@@ -110,7 +108,8 @@ def run_init(args: argparse.Namespace) -> int:
 
 
 def run_practice(args: argparse.Namespace) -> int:
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
 
     if args.labels < 0:
         raise UserError("--labels must be 0 (until the stop rule) or more")
@@ -119,7 +118,7 @@ def run_practice(args: argparse.Namespace) -> int:
         goal = learn_practice_goal_t()
         goal.action, goal.max_labels, goal.home = args.action, args.labels, args.home
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TextColumn("{task.fields[state]}"))
+                   TimeRemainingColumn(), TextColumn("{task.fields[state]}"))
         with Progress(*columns) as progress:
             bar = progress.add_task(f"practising {args.action}", total=args.labels or None, state="starting")
             first: list[int] = []
@@ -158,9 +157,6 @@ def run_action(args: argparse.Namespace) -> int:
         action = store.action(args.action)
     with Bus("rosco-learn") as bus:
         follower = StatusFollower(bus)
-        started = time.monotonic()
         run_id = start_run(bus, follower, Path(action.behavior), deployment=action.deployment, home=args.home,
                            learning_mode="execute")
-        code = follow_run(bus, follower, run_id)
-    print(json.dumps({"action": args.action, "exit_code": code, "wall_s": round(time.monotonic() - started, 1)}))
-    return code
+        return follow_run(bus, follower, run_id)

@@ -13,7 +13,6 @@ executive's run protocol: it never imports them.
 """
 from __future__ import annotations
 
-import itertools
 import math
 import threading
 from dataclasses import dataclass
@@ -84,35 +83,36 @@ class Practice:
                                 f"`rosco learn init ... --pose X,Y,YAW_DEG`")
         start = self.store.label_count(self.action.name)
         aborted_in_a_row = 0
-        for pose in itertools.cycle(poses):
-            self._say("navigate", f"to practice pose {pose.order}", pose.order)
-            self._go_to(pose.pose)
-            self.view = View(pose.order)
-            while self.view.labels < self.params.labels_per_scan:
-                if self._done(start):
-                    return self._taken(start), self.stop.reason
-                outcome, why = self._run(self.action.behavior, self.action.deployment, "train")
-                if self.view.labels == 0 and self.view.first is not None:
-                    if self.stop.scan(self.view.first, self.store.label_count(self.action.name)):
-                        self.store.record_history(self.action.name, stop_reason=self.stop.reason,
-                                                  detail={"practice_pose": pose.order})
-                        self._say("stopped", self.stop.reason, pose.order)
+        while True:                     # the practice poses in turn, until a return
+            for pose in poses:
+                self._say("navigate", f"to practice pose {pose.order}", pose.order)
+                self._go_to(pose.pose)
+                self.view = View(pose.order)
+                while self.view.labels < self.params.labels_per_scan:
+                    if self._done(start):
                         return self._taken(start), self.stop.reason
-                if outcome == "nothing_to_try":
-                    break
-                if outcome not in ("succeeded", "failed"):
-                    aborted_in_a_row += 1
-                    if aborted_in_a_row >= FAILED_RUNS_IN_A_ROW:
-                        raise PracticeError(f"action '{self.action.name}': {self.action.behavior} ended "
-                                            f"{outcome} {aborted_in_a_row} times in a row ({why}): fix the behavior "
-                                            f"or the deployment, then practise again (the labels so far are kept)")
-                    break    # situate again, from the next practice pose
-                aborted_in_a_row = 0
-                self.view.labels += 1
-                self._say("try", f"label {self.store.label_count(self.action.name)}: {outcome}", pose.order)
-                if outcome == "succeeded" and self.complement is not None:
-                    self._reset(pose.order)
-        raise AssertionError("itertools.cycle ended")
+                    outcome, why = self._run(self.action.behavior, self.action.deployment, "train")
+                    if self.view.labels == 0 and self.view.first is not None:
+                        if self.stop.scan(self.view.first, self.store.label_count(self.action.name)):
+                            self.store.record_history(self.action.name, stop_reason=self.stop.reason,
+                                                      detail={"practice_pose": pose.order})
+                            self._say("stopped", self.stop.reason, pose.order)
+                            return self._taken(start), self.stop.reason
+                    if outcome == "nothing_to_try":
+                        break
+                    if outcome not in ("succeeded", "failed"):
+                        aborted_in_a_row += 1
+                        if aborted_in_a_row >= FAILED_RUNS_IN_A_ROW:
+                            raise PracticeError(
+                                f"action '{self.action.name}': {self.action.behavior} ended {outcome} "
+                                f"{aborted_in_a_row} times in a row ({why}): fix the behavior or the deployment, "
+                                f"then practise again (the labels so far are kept)")
+                        break    # situate again, from the next practice pose
+                    aborted_in_a_row = 0
+                    self.view.labels += 1
+                    self._say("try", f"label {self.store.label_count(self.action.name)}: {outcome}", pose.order)
+                    if outcome == "succeeded" and self.complement is not None:
+                        self._reset(pose.order)
 
     def _done(self, start: int) -> bool:
         if self.cancelled.is_set():

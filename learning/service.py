@@ -13,6 +13,7 @@ import json
 import math
 import threading
 
+from homes import site
 from lcmtypes import (learn_action_status_t, learn_classify_goal_t, learn_classify_result_t, learn_feedback_t,
                       learn_init_goal_t, learn_init_result_t, learn_practice_goal_t, learn_practice_result_t,
                       learn_report_goal_t, learn_report_result_t, learn_status_goal_t, learn_status_result_t)
@@ -35,7 +36,6 @@ SIDES = ("left", "right")
 def default_practice_poses(deployment: str, home: str) -> list[tuple[float, float, float]]:
     """Four poses around the deployment's parking pose (site.yaml), all facing as it does: the
     pose itself, 35 cm to either side and 40 cm back (the thesis used 4 per behavior)."""
-    from homes import site
     poses = site(home).robot_start.poses
     if deployment not in poses:
         raise UserError(f"home '{home}' has no parking pose named '{deployment}' in its site.yaml: give the "

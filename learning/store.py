@@ -501,7 +501,8 @@ class LearnerStore:
                     self._basis_id(db, action, action_id, basis_version)
                 scan_id = db.execute(
                     "INSERT INTO scans (action_id, stamp, practice_pose_id, base_x, base_y, base_yaw, basis_version,"
-                    " candidates, feature_dim, positions, features, pixels) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    " candidates, feature_dim, positions, features, pixels)"
+                    " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (action_id, at, pose_id, *(base or (None, None, None)), basis_version, len(points),
                      values.shape[1], _blob(points), _blob(values), None if uv is None else _blob(uv))).lastrowid
                 db.executemany("INSERT INTO scan_images (scan_id, name, file, size, sha256) VALUES (?, ?, ?, ?, ?)",
@@ -981,7 +982,8 @@ class LearnerStore:
     def _scan(self, db: sqlite3.Connection, scan_id: int) -> Scan:
         row = db.execute(
             "SELECT s.id, a.name, s.stamp, s.candidates, s.feature_dim, s.basis_version, p.ord, "
-            "s.base_x, s.base_y, s.base_yaw, s.pixels IS NOT NULL AS has_pixels FROM scans s JOIN actions a ON a.id = s.action_id "
+            "s.base_x, s.base_y, s.base_yaw, s.pixels IS NOT NULL AS has_pixels "
+            "FROM scans s JOIN actions a ON a.id = s.action_id "
             "LEFT JOIN practice_poses p ON p.id = s.practice_pose_id WHERE s.id = ?", (scan_id,)).fetchone()
         if row is None:
             raise LearnerStoreError(f"no scan {scan_id!r} in the learner database {self.path}")

@@ -96,9 +96,9 @@ def test_the_light_pair_is_learned_from_scratch_survives_a_killed_learner_and_sw
         assert wait_for(lambda: lights.states, 10) and lights.now(), "the living room light should start on"
 
         first_pid = handle.process("learner").pid
-        status, _, heard, killed_at = practise(bus, BUDGET, FIRST_LABELS,
-                                            kill=lambda: os.kill(first_pid, signal.SIGKILL))
-        assert killed_at >= FIRST_LABELS, [(m.phase, m.text) for m in heard]
+        status, text, heard, killed_at = practise(bus, BUDGET, FIRST_LABELS,
+                                                  kill=lambda: os.kill(first_pid, signal.SIGKILL))
+        assert killed_at >= FIRST_LABELS, f"{status}: {text}; {[(m.phase, m.text) for m in heard]}\n" + logs(tmp_path)
         assert status is GoalStatus.LOST, f"practice should have lost its learner, ended {status}"
         assert handle.wait_until(lambda s: any(p.name == "learner" and p.state == "running" and p.pid != first_pid
                                                for p in s.processes), 30), handle.tail()

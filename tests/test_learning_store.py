@@ -324,9 +324,7 @@ def test_write_file_atomically_replaces_the_whole_file_and_leaves_no_temporary(t
 
 # -- crash safety ----------------------------------------------------------------------------
 
-KILLS = 30              # kills aimed at; at least MIN_KILLS within CRASH_BUDGET_S
-MIN_KILLS = 20
-CRASH_BUDGET_S = 15.0
+KILLS = 24              # every one is made, however loaded the machine (a time cap made 11 of 20 on a busy host)
 
 
 def read_line(proc: subprocess.Popen, timeout: float) -> str:
@@ -421,7 +419,7 @@ def test_a_learner_killed_at_random_moments_goes_on_from_its_last_committed_labe
     rng = random.Random(seed)
     audit = Audit(root)
     kills, advanced, before_ready, started = 0, 0, 0, time.monotonic()
-    while kills < KILLS and time.monotonic() - started < CRASH_BUDGET_S:
+    while kills < KILLS:
         proc = processes.python("-m", "tests.learning_store_child", "labels", "default", str(root), str(10 ** 6),
                                 stdout=subprocess.PIPE, text=True)
         early = kills % 6 == 5      # now and then in the middle of opening: schema, action, practice poses
@@ -443,8 +441,7 @@ def test_a_learner_killed_at_random_moments_goes_on_from_its_last_committed_labe
         before = audit.committed
         advanced += audit.verify() > before
     elapsed = time.monotonic() - started
-    assert kills >= MIN_KILLS, f"only {kills} kills in {elapsed:.1f} s"
-    assert advanced >= MIN_KILLS // 4, f"only {advanced} of {kills} kills came while labels were added (seed {seed})"
+    assert advanced >= KILLS // 4, f"only {advanced} of {kills} kills came while labels were added (seed {seed})"
 
     # The last one runs to its end: it goes on from the last committed label and numbers on.
     until = audit.committed + 2 * child.PER_SCAN

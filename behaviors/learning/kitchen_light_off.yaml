@@ -5,6 +5,8 @@
 # "before" and "after" images differ only by the light. The kitchen light starts on.
 # The finger slides 3.5 cm out from the learned point (its end, 1.9 cm ahead of the tool frame,
 # 1.6 cm out): at 2.5 cm it caught on the plate when the point lay on the plate (the big toggle sticks out 4.5 cm).
+# It sweeps on to 1.5 cm below the learned point (the model's swipe stops level with it):
+# a point a few millimetres above the lever's hinge left the lever short of its centre.
 # Deploy: `rosco learn init behaviors/learning/kitchen_light_off.yaml --deployment kitchen_light`
 # (and kitchen_light_on.yaml); train it with `rosco learn practice kitchen_light_off` (docs/learning.md).
 format: 1
@@ -41,8 +43,8 @@ states:
             waypoints:
               - {arm: right, x: 0.15, y: 0.0, z: 0.06, yaw: 180, time: 3.0}
               - {arm: right, x: 0.035, y: 0.0, z: 0.06, yaw: 180, time: 2.0}
-              - {arm: right, x: 0.035, y: 0.0, z: 0.0, yaw: 180, time: 1.0}
-              - {arm: right, x: 0.07, y: 0.0, z: 0.0, yaw: 180, time: 1.0}
+              - {arm: right, x: 0.035, y: 0.0, z: -0.015, yaw: 180, time: 1.5}
+              - {arm: right, x: 0.07, y: 0.0, z: -0.015, yaw: 180, time: 1.0}
               - {arm: right, x: 0.10, y: 0.0, z: -0.05, yaw: 180, time: 1.0}
           transitions: {succeeded: back, aborted: back}
         back:

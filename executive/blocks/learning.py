@@ -106,7 +106,8 @@ def _classify_goal(params: dict[str, Any], mode: str, task: Transform, failed: l
     return goal
 
 
-def _report_goal(params: dict[str, Any], mode: str, query: Any, attempt: int, child_outcome: str) -> learn_report_goal_t:
+def _report_goal(params: dict[str, Any], mode: str, query: Any, attempt: int,
+                 child_outcome: str) -> learn_report_goal_t:
     goal = learn_report_goal_t()
     goal.action, goal.scan, goal.candidate, goal.side = params["action"], query.scan, query.candidate, params["side"]
     goal.source = "practice" if mode == "train" else "execution" if attempt == 1 else "retry"

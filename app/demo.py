@@ -82,9 +82,14 @@ def run(args: argparse.Namespace) -> int:
     if behavior is None:
         raise UserError(f"deployment '{DEPLOYMENT}' runs {deployment.behavior}, which does not exist")
     url = lcm_url()
-    print(f"== launching the default process set on {url}{' with the PyBullet window' if args.gui else ''}",
-          flush=True)
-    with launched("default", lcm_url=url, env={"ROSCO_GUI": "1"} if args.gui else None) as launch:
+    # The demo's robot has a calibrated head camera (its deployment's offset was set with one);
+    # ROSCO_CAMERA_ERRORS=1 shows what the simulator's default camera errors do to it.
+    env = {"ROSCO_CAMERA_ERRORS": os.environ.get("ROSCO_CAMERA_ERRORS", "0")}
+    if args.gui:
+        env["ROSCO_GUI"] = "1"
+    print(f"== launching the default process set on {url}{' with the PyBullet window' if args.gui else ''} "
+          f"(camera errors x{env['ROSCO_CAMERA_ERRORS']})", flush=True)
+    with launched("default", lcm_url=url, env=env) as launch:
         status = launch.wait_running()
         pids = [p.pid for p in status.processes]
         print(status_table(status))

@@ -12,5 +12,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "profile": ("benchmarks.profile", "py-spy on every process of the launched default set: CPU and hottest frames"),
     "ik": ("benchmarks.ik", "the arm's IK (pink): random reachable poses of each arm with the torso, level wall-facing poses"),
     "tactile": ("benchmarks.tactile", "bump events in free waves of the arm (should be none) and the delay of a real bump"),
+    "learn": ("benchmarks.learn", "one behavior pair learned from scratch, then executed from varied start poses, "
+                                  "with the no-learning baseline on the same poses (reduced)"),
     "control": ("benchmarks.control", "halt on cancel, straight-line error, navigate / refined goal errors vs ground truth"),
 }

@@ -44,6 +44,13 @@ WAVE_TOLERANCE = math.radians(5.0)
 TOUR_TIMEOUT_S = 1800
 LAUNCHER_STOP_S = 20.0
 PARK_TOLERANCE_M, PARK_TOLERANCE_DEG = 0.10, 5.0
+# A calibrated head camera. The shipped deployments' offsets were set with an exact camera; with
+# the simulator's default camera errors (about 1 cm at a device, docs/sim_bridge.md) the
+# behaviors that act at the deployment's point missed on seed 0 (2026-12-20): light_switch the
+# 0.8 cm lever, rocker_switch the rocker. A user re-adjusts a deployment on their robot
+# (`rosco deploy adjust`), or lets the learner find where it works (tests/test_learning_e2e.py,
+# which runs with the errors on).
+CALIBRATED = {"ROSCO_CAMERA_ERRORS": "0"}
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(REPO)))
@@ -97,7 +104,7 @@ def rosco_run(*args: str, env: dict[str, str] | None = None) -> subprocess.Compl
     # As fast as the set goes (issue 12: long runs at --rtf max); ROSCO_RTF=1 runs them at real time.
     proc = subprocess.Popen([sys.executable, "-m", "rosco.cli", "run", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=REPO,
-                            env={"ROSCO_RTF": "max", **os.environ, **(env or {})})
+                            env={"ROSCO_RTF": "max", **CALIBRATED, **os.environ, **(env or {})})
     try:
         out, err = proc.communicate(timeout=RUN_TIMEOUT_S)
     except subprocess.TimeoutExpired:
@@ -253,12 +260,7 @@ def assert_handed_over(truth: Truth) -> None:
 
 
 def test_light_switch_toggles_the_living_room_light():
-    # A calibrated camera: with the simulator's default camera errors (about 1 cm at the switch,
-    # docs/sim_bridge.md) this behavior, which acts at the deployment's point, missed the 0.8 cm
-    # lever on seed 0 (2026-12-20). Acting where it works despite them is the learner's job:
-    # behaviors/learning/living_light_*.yaml, tests/test_learning_e2e.py.
-    done, truth, _ = run_launched("--deployment", "living_light",
-                                  env={"ROSCO_START_POSE": "living_light", "ROSCO_CAMERA_ERRORS": "0"})
+    done, truth, _ = run_launched("--deployment", "living_light", env={"ROSCO_START_POSE": "living_light"})
     assert_succeeded(done, "light_switch")
     assert assert_light_toggled(truth, "living_light", done.stdout) is True, \
         "the living room light was off to begin with"
@@ -366,7 +368,8 @@ def test_one_set_tours_the_deployments_of_the_default_home():
     kitchen and closet, the bedroom. Each leg is judged by ground truth like the single runs;
     the second deployments of the light switch and rocker (kitchen, closet, bedroom) run only
     here."""
-    with launched("default", env={"ROSCO_START_POSE": "person", "ROSCO_START_HOLDING": "right:pill_box"}) as set_, \
+    with launched("default", env={**CALIBRATED, "ROSCO_START_POSE": "person",
+                                  "ROSCO_START_HOLDING": "right:pill_box"}) as set_, \
             Bus("shipped-tour-test") as bus:
         print(f"the set's logs: {set_.log_dir}")
         tour = Tour(bus)

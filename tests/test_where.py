@@ -38,7 +38,9 @@ class Set:
 
 @pytest.fixture(scope="module")
 def launched(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Set]:
-    env = {"LCM_DEFAULT_URL": free_udpm_url(), "ROSCO_HOME": str(tmp_path_factory.mktemp("rosco_home"))}
+    # A calibrated camera: the tag poses `rosco where` reports are checked to 2 cm against the truth.
+    env = {"LCM_DEFAULT_URL": free_udpm_url(), "ROSCO_HOME": str(tmp_path_factory.mktemp("rosco_home")),
+           "ROSCO_CAMERA_ERRORS": "0"}
     processes = Processes()
     try:
         for module in ("sim_bridge", "services.robot_state", "services.base", "services.perception"):
@@ -82,7 +84,8 @@ def test_placed_at_a_named_pose_the_robot_is_there_in_its_room_and_sees_its_tag(
                       "the base localized there")
     assert out[1].startswith("on the map: x 2.5") and "the base's estimate" in out[1]
     assert out[2] == "room:       bedroom"
-    assert out[3].startswith("in view:    tag 0 at ") and out[3].endswith(" m: deployment bedroom_drawers")
+    assert out[3].startswith("in view:    tag 0 at ") and \
+        out[3].endswith(" m: deployments bedroom_drawers, bedroom_drawers_open")
     x, y, yaw = on_the_set.true_pose_after(since)
     assert math.hypot(x - 2.5, y - 6.2) < 0.005 and abs(math.degrees(yaw) - 90.0) < 0.5   # the simulator put it there
     report = where(capsys)

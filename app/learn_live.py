@@ -21,6 +21,7 @@ from learning.store import check_action, open_store
 from rosco.errors import UserError
 
 LEARNER_WAIT_S = 15.0
+LEARNER_LOST_S = 3.0         # silent this long: the learner is gone
 INIT_TIMEOUT_S = 30.0
 CANCEL_WAIT_S = 600.0       # a try under way ends (and is labelled) before practice stops
 
@@ -82,7 +83,9 @@ def learning_nodes(path: Path) -> list[dict[str, Any]]:
 
 
 def _client(bus: Bus, clock: Clock, spec) -> ActionClient:
-    client = ActionClient(bus, clock, spec)
+    # A learner fitting its PCA basis on a loaded 2-core host went 0.75 s without a heartbeat
+    # (2026-12-20, a second simulator running): practice was declared lost mid-session.
+    client = ActionClient(bus, clock, spec, lost_timeout=LEARNER_LOST_S)
     if not client.wait_for_server(LEARNER_WAIT_S):
         raise UserError(f"no learner answered on {bus.url} within {LEARNER_WAIT_S:g} s: start the set "
                         f"(`rosco launch default`)")

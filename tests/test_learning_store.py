@@ -21,7 +21,7 @@ import pytest
 from learning.store import DATABASE_FILE, SCHEMA_VERSION, LearnerStore, LearnerStoreError, PcaBasis
 from rosco.files import is_temporary, write_file_atomically
 from tests import learning_store_child as child
-from tests.support import Processes
+from tests.support import Processes, wait_for
 
 SWITCH = dict(deployment="living_light", behavior="behaviors/light_switch.yaml", verification="light_changed")
 
@@ -431,6 +431,11 @@ def test_a_learner_killed_at_random_moments_goes_on_from_its_last_committed_labe
                 with LearnerStore("default", root=root) as reader:
                     live = reader.labels(child.ACTION)
                     assert [label.n for label in live] == list(range(1, len(live) + 1))
+            # In the middle of adding labels: once it committed one more, at a random moment after.
+            # (On a loaded host a child is still starting when a fixed delay runs out.)
+            with LearnerStore("default", root=root) as reader:
+                assert wait_for(lambda: reader.label_count(child.ACTION) > audit.committed, 20.0), \
+                    f"seed {seed}: the child added no label"
             time.sleep(rng.uniform(0.0, 0.06))
         assert proc.poll() is None, f"child ended by itself: {proc.returncode}"
         os.kill(proc.pid, signal.SIGKILL)           # this child only, by its pid

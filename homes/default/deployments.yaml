@@ -18,12 +18,6 @@ deployments:
     offset: {xyz: [0, -0.34, 0.518], rpy_deg: [-90, -90, 0]}
     tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
     note: "top drawer: the bar handle's grip point, drawer closed"
-  - name: bedroom_drawers_open
-    behavior: behaviors/learning/bedroom_drawers_push.yaml
-    tag: 0
-    offset: {xyz: [-0.15, -0.31, 0.773], rpy_deg: [-90, -90, 0]}
-    tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
-    note: "top drawer pulled 30 cm out (as bedroom_drawers_pull leaves it): its front, 15 cm left of and 3 cm above the handle's centre"
   - name: bedroom_light
     behavior: behaviors/light_switch.yaml
     tag: 3

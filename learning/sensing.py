@@ -27,7 +27,7 @@ SCAN_STRIDE = 2               # 320 x 240 cloud points: 3,000 candidates within 
 AFTER_STRIDE = 16             # the "after" snapshot needs the image only
 SNAPSHOT_TIMEOUT_S = 30.0     # two renders (640x480 and 1280x960) on a busy host
 CONTACT_N = 0.5               # both fingertips this far above their baseline: touching something
-SENSOR_WAIT_S = 2.0           # for a first gripper message after subscribing
+SENSOR_WAIT_S = 2.0           # for a first gripper or tf message after subscribing
 
 
 class SensingError(UserError):
@@ -106,8 +106,11 @@ class Sensors:
             gap = state.gap
             contact = bool(signals.baseline_ready and min(signals.contact_force) > CONTACT_N)
         if "tool_xyz" in needs:
+            frames = self._frames()
+            # A buffer made just now knows no frame until robot_state's next tf message.
+            frames.wait_for(FIXED_FRAME, TOOL_FRAMES[side], SENSOR_WAIT_S)
             try:
-                tool = self._frames().lookup(FIXED_FRAME, TOOL_FRAMES[side], wait_s=1.0).translation
+                tool = frames.lookup(FIXED_FRAME, TOOL_FRAMES[side], wait_s=1.0).translation
             except FrameError as err:
                 raise SensingError(f"no {side} tool frame on tf: {err} (is robot_state running?)") from None
         return Snapshot(rgb=rgb if "rgb" in needs else None, gripper_gap_m=gap, tool_xyz=tool, in_contact=contact)

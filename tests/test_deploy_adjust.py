@@ -202,5 +202,5 @@ def test_the_site_names_a_parking_pose_per_deployment_and_its_rooms_are_the_worl
 
 def test_a_misspelt_pose_name_gets_a_did_you_mean():
     with pytest.raises(homes.UserError, match=r"pose 'bedroom_drawrs': give x,y,yaw_deg .*; did you mean "
-                                              r"'bedroom_drawers', 'bedroom_drawers_reach'"):
+                                              r"'bedroom_drawers', 'bedroom_drawers_open', 'bedroom_drawers_reach'"):
         homes.site("default").start_pose("bedroom_drawrs", "pose 'bedroom_drawrs'")

@@ -107,7 +107,7 @@ def test_deployments_survive_a_restart(capsys):
     drawer = next(d for d in listed if d["name"] == "kitchen_drawer")
     down = Rotation.from_euler("xyz", [0, 90, 0], degrees=True).apply([0.0, 0.0, -0.05])   # its own -z
     assert drawer["offset"]["xyz"] == pytest.approx(np.add([0.1, -0.2, 0.3], down)) and drawer["revision"] == 2
-    assert len(listed) == 13                                             # the 12 shipped ones too
+    assert len(listed) == 16                                             # the 15 shipped ones too
     assert rosco(["deploy", "remove", "kitchen_drawer"]) == 0
     assert "kitchen_drawer" not in [d.name for d in DeploymentStore("default").list()]
     assert DeploymentStore("other_home").list() == []                    # homes are apart
@@ -171,7 +171,7 @@ def test_an_import_is_all_or_none(tmp_path: Path):
     assert store.import_file(good) == {"added": ["a"], "replaced": [], "skipped": ["living_light"]}
     assert store.import_file(good, replace_existing=True)["replaced"] == ["a", "living_light"]
     assert store.get("living_light").behavior == "behaviors/other.yaml"
-    assert len(load_deployments_file(store.shipped)) == 12
+    assert len(load_deployments_file(store.shipped)) == 15
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -84,13 +84,16 @@ def test_placed_at_a_named_pose_the_robot_is_there_in_its_room_and_sees_its_tag(
                       "the base localized there")
     assert out[1].startswith("on the map: x 2.5") and "the base's estimate" in out[1]
     assert out[2] == "room:       bedroom"
-    assert out[3].startswith("in view:    tag 0 at ") and out[3].endswith(" m: deployment bedroom_drawers")
+    assert out[3].startswith("in view:    tag 0 at ") and \
+        out[3].endswith(" m: deployments bedroom_drawers, bedroom_drawers_middle, "
+                        "bedroom_drawers_middle_open, bedroom_drawers_open")
     x, y, yaw = on_the_set.true_pose_after(since)
     assert math.hypot(x - 2.5, y - 6.2) < 0.005 and abs(math.degrees(yaw) - 90.0) < 0.5   # the simulator put it there
     report = where(capsys)
     assert_at(report, 2.5, 6.2, 90.0)
     assert report["room"] == "bedroom"
-    assert [(t["id"], t["deployments"]) for t in report["tags"]] == [(0, ["bedroom_drawers"])]
+    assert [(t["id"], t["deployments"]) for t in report["tags"]] == [
+        (0, ["bedroom_drawers", "bedroom_drawers_middle", "bedroom_drawers_middle_open", "bedroom_drawers_open"])]
 
 
 def test_a_named_pose_turns_the_head_as_a_start_there_would(on_the_set: Set, capsys):

@@ -18,6 +18,24 @@ deployments:
     offset: {xyz: [0, -0.34, 0.518], rpy_deg: [-90, -90, 0]}
     tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
     note: "top drawer: the bar handle's grip point, drawer closed"
+  - name: bedroom_drawers_open
+    behavior: behaviors/learning/bedroom_drawers_push.yaml
+    tag: 0
+    offset: {xyz: [-0.03, -0.34, 0.808], rpy_deg: [-90, -90, 0]}
+    tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
+    note: "top drawer pulled 29 cm out (as bedroom_drawers_pull leaves it): the bar handle's grip point, 3 cm left of its centre"
+  - name: bedroom_drawers_middle
+    behavior: behaviors/learning/bedroom_drawers_middle_pull.yaml
+    tag: 0
+    offset: {xyz: [0, -0.584, 0.509], rpy_deg: [-90, -90, 0]}
+    tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
+    note: "middle drawer: the knob's grip point (the centre of its cap), drawer closed"
+  - name: bedroom_drawers_middle_open
+    behavior: behaviors/learning/bedroom_drawers_middle_push.yaml
+    tag: 0
+    offset: {xyz: [0, -0.584, 0.799], rpy_deg: [-90, -90, 0]}
+    tag_pose: {xyz: [2.5, 7.939, 1.25], rpy_deg: [90, 0, 0]}
+    note: "middle drawer pulled 29 cm out (as bedroom_drawers_middle_pull leaves it): the knob's grip point"
   - name: bedroom_light
     behavior: behaviors/light_switch.yaml
     tag: 3

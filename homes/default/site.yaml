@@ -19,6 +19,9 @@ robot_start:
     living_light: {xyz: [2.5, 2.0, 0.0], rpy_deg: [0, 0, 0]}
     living_rocker: {xyz: [3.4, 2.9, 0.0], rpy_deg: [0, 0, 0]}
     bedroom_drawers: {xyz: [2.5, 6.2, 0.0], rpy_deg: [0, 0, 90]}
+    bedroom_drawers_open: {xyz: [2.5, 6.2, 0.0], rpy_deg: [0, 0, 90]}
+    bedroom_drawers_middle: {xyz: [2.5, 6.2, 0.0], rpy_deg: [0, 0, 90]}
+    bedroom_drawers_middle_open: {xyz: [2.5, 6.2, 0.0], rpy_deg: [0, 0, 90]}
     # Within the right arm's reach of the chest (tests): the top handle 0.73 m ahead, in front of
     # the right shoulder, still in reach with the drawer 20 cm open.
     bedroom_drawers_reach: {xyz: [2.31, 6.7, 0.0], rpy_deg: [0, 0, 90]}

@@ -17,7 +17,7 @@ from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import LEARN_INIT, LEARN_PRACTICE
 from rosco.clock import Clock
-from learning.store import check_action, open_store
+from learning.store import QUERIES, check_action, open_store
 from rosco.errors import UserError
 
 LEARNER_WAIT_S = 15.0
@@ -35,6 +35,8 @@ def live_commands(commands: argparse._SubParsersAction) -> None:
     init.add_argument("--pose", type=_pose, action="append", default=[], metavar="X,Y,YAW_DEG",
                       help="a practice pose on the map (m, m, deg), once each (default: 4 around the "
                            "deployment's parking pose)")
+    init.add_argument("--query", choices=QUERIES, default="active",
+                      help="how practice picks its tries: active (at the boundary) or random (the baseline)")
     init.add_argument("--home", default="default", help="the home (default: default)")
     init.set_defaults(func=run_init)
 
@@ -47,6 +49,9 @@ def live_commands(commands: argparse._SubParsersAction) -> None:
 
     run = commands.add_parser("run", help="run an action's behavior where the learner predicts success")
     run.add_argument("action", metavar="ACTION")
+    run.add_argument("--mode", choices=("execute", "baseline"), default="execute",
+                     help="execute: where it predicts success, retrying elsewhere; baseline: once at your "
+                          "rough point, judged but not learned from (what it did before learning)")
     run.add_argument("--home", default="default", help="the home (default: default)")
     run.set_defaults(func=run_action)
 
@@ -101,7 +106,7 @@ def run_init(args: argparse.Namespace) -> int:
             goal = learn_init_goal_t()
             goal.action, goal.deployment, goal.behavior = params["action"], args.deployment, str(path)
             goal.complement, goal.verification = params["complement"], params["verify"]
-            goal.verification_params, goal.seed = "", list(args.seed)
+            goal.verification_params, goal.seed, goal.query = "", list(args.seed), args.query
             goal.practice_poses, goal.n_poses = [list(p) for p in args.pose], len(args.pose)
             handle = client.call(goal, timeout=INIT_TIMEOUT_S)
             if handle.status is not GoalStatus.SUCCEEDED:
@@ -161,5 +166,5 @@ def run_action(args: argparse.Namespace) -> int:
     with Bus("rosco-learn") as bus:
         follower = StatusFollower(bus)
         run_id = start_run(bus, follower, Path(action.behavior), deployment=action.deployment, home=args.home,
-                           learning_mode="execute")
+                           learning_mode=args.mode)
         return follow_run(bus, follower, run_id)

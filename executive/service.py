@@ -17,6 +17,7 @@ from executive.behavior import load_behavior
 from executive.engine import Executor, NodeStatus, run_node
 from executive.services import Services
 from lcmtypes import executive_command_t, executive_status_t, node_status_t
+from rosco.channels import LEARNING_MODES
 from rosco.errors import UserError
 from rosco.process import ProcessContext
 from rosco.runs import COMMAND_CHANNEL, STATUS_CHANNEL
@@ -72,10 +73,10 @@ class ExecutiveService:
         except UserError as err:
             self._set(state="idle", last_outcome="invalid", reason=str(err))
             return
-        if cmd.learning_mode not in ("", "train", "execute"):
+        if cmd.learning_mode not in ("", *LEARNING_MODES):
             self._set(state="idle", last_outcome="invalid",
                       reason=f"executive command 'run': field 'learning_mode' is {cmd.learning_mode!r}: "
-                             f"use train, execute or leave it empty")
+                             f"use {', '.join(LEARNING_MODES)} or leave it empty")
             return
         self.services.learning_mode = cmd.learning_mode
         if cmd.deployment:

@@ -13,8 +13,9 @@ class learn_classify_goal_t(object):
     """
     learner/classify: where to act now. The learner scans (RGB-D and the 1280x960 image,
     which are also the "before" snapshot of the try) and answers with a candidate.
-    mode "train": the active learner's query; "execute": the density mode of the predicted
-    successes (after failures of this execution, excluding them).
+    mode "train": the action's query; "execute": the density mode of the predicted successes
+    (after failures of this execution, excluding them); "baseline": the candidate nearest the
+    user's point (no learning).
     """
 
     __slots__ = ["action", "mode", "side", "header", "task_pose", "n_failed", "failed"]
@@ -30,7 +31,7 @@ class learn_classify_goal_t(object):
         """ LCM Type: string """
         self.side = ""
         """
-        "train" or "execute"
+        "train", "execute" or "baseline" (the candidate nearest the user's point)
         LCM Type: string
         """
 

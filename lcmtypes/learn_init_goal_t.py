@@ -15,11 +15,11 @@ import struct
 class learn_init_goal_t(object):
     """ learner/init: a new action: behavior B at a deployment, judged by a verification function. """
 
-    __slots__ = ["action", "deployment", "behavior", "complement", "verification", "verification_params", "seed", "n_poses", "practice_poses"]
+    __slots__ = ["action", "deployment", "behavior", "complement", "verification", "verification_params", "query", "seed", "n_poses", "practice_poses"]
 
-    __typenames__ = ["string", "string", "string", "string", "string", "string", "double", "int32_t", "double"]
+    __typenames__ = ["string", "string", "string", "string", "string", "string", "string", "double", "int32_t", "double"]
 
-    __dimensions__ = [None, None, None, None, None, None, [3], None, ["n_poses", 3]]
+    __dimensions__ = [None, None, None, None, None, None, None, [3], None, ["n_poses", 3]]
 
     def __init__(self):
         self.action = ""
@@ -54,9 +54,15 @@ class learn_init_goal_t(object):
         LCM Type: string
         """
 
-        self.seed = [ 0.0 for dim0 in range(3) ]
+        self.query = ""
         """
         JSON object of its thresholds ("" = defaults)
+        LCM Type: string
+        """
+
+        self.seed = [ 0.0 for dim0 in range(3) ]
+        """
+        how practice picks its tries: "active" ("" too) or "random" (the baseline)
         LCM Type: double[3]
         """
 
@@ -100,6 +106,10 @@ class learn_init_goal_t(object):
         buf.write(struct.pack('>I', len(__verification_params_encoded)+1))
         buf.write(__verification_params_encoded)
         buf.write(b"\0")
+        __query_encoded = self.query.encode('utf-8')
+        buf.write(struct.pack('>I', len(__query_encoded)+1))
+        buf.write(__query_encoded)
+        buf.write(b"\0")
         buf.write(struct.pack('>3d', *self.seed[:3]))
         buf.write(struct.pack(">i", self.n_poses))
         for i0 in range(self.n_poses):
@@ -130,6 +140,8 @@ class learn_init_goal_t(object):
         self.verification = buf.read(__verification_len)[:-1].decode('utf-8', 'replace')
         __verification_params_len = struct.unpack('>I', buf.read(4))[0]
         self.verification_params = buf.read(__verification_params_len)[:-1].decode('utf-8', 'replace')
+        __query_len = struct.unpack('>I', buf.read(4))[0]
+        self.query = buf.read(__query_len)[:-1].decode('utf-8', 'replace')
         self.seed = struct.unpack('>3d', buf.read(24))
         self.n_poses = struct.unpack(">i", buf.read(4))[0]
         self.practice_poses = []
@@ -140,7 +152,7 @@ class learn_init_goal_t(object):
     @staticmethod
     def _get_hash_recursive(parents):
         if learn_init_goal_t in parents: return 0
-        tmphash = (0x210a0246e8588a03) & 0xffffffffffffffff
+        tmphash = (0xdd1d5c45f1770d61) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -32,7 +32,7 @@ class learn_report_goal_t(object):
         """ LCM Type: string """
         self.child_outcome = ""
         """
-        "seed", "practice", "execution" or "retry"
+        "practice", "execution" or "retry"; "baseline": judge, add no label
         LCM Type: string
         """
 

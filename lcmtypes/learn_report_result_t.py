@@ -34,7 +34,7 @@ class learn_report_result_t(object):
 
         self.labels = 0
         """
-        the label's number
+        the label's number (0: a baseline try, not labelled)
         LCM Type: int32_t
         """
 

@@ -22,7 +22,9 @@ no threads, no files.
   gamma stays the original's 0.5; `tune` finds both for real features.
 - Stop: the original's margin rule was switched off, so training never stopped by itself.
   `StopRule` stops after K consecutive scans with no candidate inside that margin, when the
-  seed phase is spent, or at the label budget, and says which.
+  seed phase is spent, or at the label budget, and says which. Below `min_labels` the margin
+  is not believed: in a 2026-12-20 run, living_light_on had no candidate inside its margin on 4
+  scans running after 4 labels (2 of each, all support vectors), and "converged" there.
 - Execution: the kernel-density mode of the positive-predicted candidates' 3D positions (the
   original used image coordinates); a failure there is excluded from the next pick.
 """
@@ -40,6 +42,7 @@ SUCCESS, FAILURE = 1, -1
 # Query reasons: the first two come with a candidate, the others say why there is none.
 SEED = "seed"                  # no classifier yet: the untried candidate nearest the user's point
 BOUNDARY = "boundary"          # the candidate closest to the boundary, inside the margin
+RANDOM = "random"              # the baseline's query: any eligible candidate, drawn at random
 CONVERGED = "converged"        # no eligible candidate is closer to the boundary than the support vectors
 SCAN_LIMIT = "scan limit"      # this scan has had its labels_per_scan tries
 SEED_SPENT = "seed spent"      # seed_tries tries without both a success and a failure
@@ -67,6 +70,8 @@ class ActiveParams:
     seed_tries: int = _param(30, "labels", "seed phase: give up after this many tries without both outcomes")
     labels_per_scan: int = _param(6, "labels", "tries from one scan before the robot moves to the next pose")
     quiet_scans: int = _param(4, "scans", "stop after this many consecutive scans with no candidate in the margin")
+    min_labels: int = _param(20, "labels", "below this many labels the margin rule never says converged: the "
+                                           "candidate nearest the boundary is asked anyway")
     label_budget: int = _param(100, "labels", "stop training at this many labels")
     kde_bandwidth_m: float = _param(0.015, "m", "execution: Gaussian kernel width of the positives' density")
 
@@ -170,8 +175,13 @@ def _near(points: np.ndarray, others: np.ndarray, distance: float) -> np.ndarray
 
 
 def next_query(classifier: Classifier, features: np.ndarray, positions: np.ndarray, seed: np.ndarray,
-               tried: np.ndarray, scan_labels: int = 0, params: ActiveParams = ActiveParams()) -> Query:
+               tried: np.ndarray, scan_labels: int = 0, params: ActiveParams = ActiveParams(),
+               rng: np.random.Generator | None = None) -> Query:
     """Which candidate of this scan to try next.
+
+    With `rng`, the random-sampling baseline: once the classifier exists, an eligible candidate
+    drawn uniformly instead of the one nearest the boundary (the seed phase is the same). Its
+    in_margin is still counted, but it never says CONVERGED: it runs to its label budget.
 
     `tried` (m x 3) are the positions labeled so far, `scan_labels` the tries made from this
     scan. With a classifier: the smallest |f| among eligible candidates inside the margin.
@@ -199,6 +209,10 @@ def next_query(classifier: Classifier, features: np.ndarray, positions: np.ndarr
         return Query(None, NONE_ELIGIBLE, **counts)
     distance = np.where(eligible, np.abs(classifier.decision(features)), np.inf)
     in_margin = int(np.count_nonzero(distance < classifier.margin))
+    if rng is not None:
+        return Query(int(rng.choice(np.flatnonzero(eligible))), RANDOM, in_margin, **counts)
+    if not in_margin and classifier.successes + classifier.failures < params.min_labels:
+        return Query(int(np.argmin(distance)), BOUNDARY, 0, **counts)   # too few labels to believe the margin
     if not in_margin:
         return Query(None, CONVERGED, 0, **counts)
     return Query(int(np.argmin(distance)), BOUNDARY, in_margin, **counts)

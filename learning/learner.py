@@ -184,11 +184,14 @@ class Learner:
         return self.store.dataset(action).positions
 
     def query(self, view: ScanView) -> Answer:
-        """Train: the active learner's query on this scan (the seed phase's until there is a classifier)."""
+        """Train: the action's query on this scan (the seed phase's until there is a classifier):
+        the margin rule, or a random eligible candidate for the random-sampling baseline."""
         classifier = self.classifier(view.action, view.basis_version)
-        seed = np.asarray(self.store.action(view.action).seed, dtype=float)
-        found: Query = next_query(classifier, view.features, view.positions, seed, self.tried(view.action),
-                                  params=self.params)
+        action = self.store.action(view.action)
+        with self._lock:
+            found: Query = next_query(classifier, view.features, view.positions, np.asarray(action.seed, dtype=float),
+                                      self.tried(view.action), params=self.params,
+                                      rng=self._rng if action.query == "random" else None)
         decision = float(classifier.decision(view.features[[found.index]])[0]) \
             if classifier.trained and found.index is not None else 0.0
         return Answer(view.id, found.index, found.reason, decision, found.in_margin if classifier.trained else -1,
@@ -214,14 +217,25 @@ class Learner:
         why = "no classifier yet" if not classifier.trained else "no candidate is predicted to succeed"
         return Answer(view.id, fallback.index, f"{why}: the untried point nearest the user's", seed_phase=True)
 
+    def at_user_point(self, view: ScanView) -> Answer:
+        """Baseline: the candidate nearest the user's point, whatever was learned (no learning)."""
+        seed = np.asarray(self.store.action(view.action).seed, dtype=float)
+        nearest = int(np.argmin(np.linalg.norm(view.positions - seed, axis=1)))
+        return Answer(view.id, nearest, "the user's point (baseline: no learning)")
+
     # -- labels ------------------------------------------------------------------------------
+    def judge(self, view: ScanView, candidate: int, after: Snapshot) -> Verdict:
+        """The verification function's verdict on a try, without a label (a baseline try)."""
+        action = self.store.action(view.action)
+        if not 0 <= candidate < len(view.positions):
+            raise LearnerStoreError(f"scan {view.id} has {len(view.positions)} candidates: {candidate} is not one")
+        return verifier(action.verification)(view.before, after, action.verification_params)
+
     def report(self, view: ScanView, candidate: int, after: Snapshot, source: str, child_outcome: str,
                stamp: float | None = None) -> Outcome:
         """Judges the try, stores the label, retrains and records the classifier."""
         action = self.store.action(view.action)
-        if not 0 <= candidate < len(view.positions):
-            raise LearnerStoreError(f"scan {view.id} has {len(view.positions)} candidates: {candidate} is not one")
-        verdict = verifier(action.verification)(view.before, after, action.verification_params)
+        verdict = self.judge(view, candidate, after)
         reading = {"verification": action.verification, "reading": verdict.reading, "text": verdict.text,
                    "child_outcome": child_outcome}
         label = self.store.add_label(view.action, view.id, candidate, SUCCESS if verdict.success else FAILURE,

@@ -19,17 +19,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from lcmtypes import executive_status_t, learn_feedback_t, navigate_goal_t
+from lcmtypes import executive_status_t, learn_feedback_t, navigate_goal_t, tuck_goal_t
 from learning.active import ActiveParams, Query, StopRule
 from learning.learner import Learner
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
-from rosco.channels import NAVIGATE
+from rosco.channels import NAVIGATE, TUCK
 from rosco.clock import Clock
 from rosco.errors import UserError
 from rosco.runs import COMMAND_CHANNEL, RunLost, StatusFollower, run_command, stop_command, wait_for_run
 
 NAVIGATE_TIMEOUT_S = 180.0
+TUCK_TIMEOUT_S = 60.0
 COMPLEMENT_RUNS = 3           # the ROSCo version's retries of the reset
 FAILED_RUNS_IN_A_ROW = 3      # behaviors that abort (not a verified failure) this often: stop, say why
 EXECUTIVE_WAIT_S = 15.0
@@ -62,10 +63,12 @@ class Practice:
         self.view: View | None = None
         self.stop = StopRule.of(params)
         self._navigate = ActionClient(bus, clock, NAVIGATE)
+        self._tuck = ActionClient(bus, clock, TUCK)
         self._follower = StatusFollower(bus)
 
     def close(self) -> None:
         self._navigate.close()
+        self._tuck.close()
         self._follower.close()
 
     # -- what the classify handler tells it -------------------------------------------------
@@ -144,6 +147,9 @@ class Practice:
 
     # -- the other processes ----------------------------------------------------------------
     def _go_to(self, pose: tuple[float, float, float]) -> None:
+        """Tucks the arms (a run that aborted may have left one out: the base drives only tucked),
+        then drives to the practice pose."""
+        self._tuck_arms()
         x, y, yaw = pose
         goal = navigate_goal_t()
         goal.frame = "map"
@@ -163,6 +169,23 @@ class Practice:
             raise PracticeError(f"base/navigate to the practice pose ({x:.2f}, {y:.2f}, "
                                 f"{math.degrees(yaw):.0f} deg) ended {handle.status.name if handle.status else 'LOST'}"
                                 f"{': ' + handle.text if handle.text else ''}: move or remove that practice pose")
+
+    def _tuck_arms(self) -> None:
+        goal = tuck_goal_t()
+        goal.tuck_left = goal.tuck_right = True
+        handle = self._tuck.send_goal(goal, server_timeout=10.0)
+        deadline = self.clock.now() + TUCK_TIMEOUT_S
+        while not handle.wait(0.1):
+            if self.cancelled.is_set() or self.clock.now() > deadline:
+                handle.cancel()
+                handle.wait(2.0)
+                if self.cancelled.is_set():
+                    return
+                raise PracticeError(f"arm/tuck took longer than {TUCK_TIMEOUT_S:g} s before driving on")
+        if handle.status is not GoalStatus.SUCCEEDED:
+            raise PracticeError(f"arm/tuck before driving to the next practice pose ended "
+                                f"{handle.status.name if handle.status else 'LOST'}"
+                                f"{': ' + handle.text if handle.text else ''}: see `rosco log arm`")
 
     def _run(self, behavior: str, deployment: str, mode: str) -> tuple[str, str]:
         """Runs a behavior on the executive: (the learning node's outcome, or the run's; why)."""

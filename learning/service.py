@@ -21,15 +21,14 @@ from learning.active import ActiveParams, Query
 from learning.learner import Answer, CameraView, Learner
 from learning.practice import Practice
 from learning.sensing import FIXED_FRAME, Sensors
-from learning.store import LearnerStore
+from learning.store import QUERIES, LearnerStore
 from learning.verify import verifier
 from rosco.actions import ActionServer, ServerGoalHandle
-from rosco.channels import LEARN_CLASSIFY, LEARN_INIT, LEARN_PRACTICE, LEARN_REPORT, LEARN_STATUS
+from rosco.channels import LEARN_CLASSIFY, LEARN_INIT, LEARN_PRACTICE, LEARN_REPORT, LEARN_STATUS, LEARNING_MODES
 from rosco.errors import UserError
 from rosco.frames import Transform
 from rosco.process import ProcessContext
 
-MODES = ("train", "execute")
 SIDES = ("left", "right")
 
 
@@ -87,20 +86,22 @@ class LearnerService:
             return str(err)
         except ValueError as err:
             return f"verification_params: not a JSON object ({err})"
+        if goal.query not in ("", *QUERIES):
+            return f"query must be one of {', '.join(QUERIES)}, not {goal.query!r}"
         if not all(map(math.isfinite, goal.seed)):
             return "seed: x, y, z must be finite numbers (metres, in the task frame)"
         return None
 
     def _check_classify(self, goal: learn_classify_goal_t) -> str | None:
-        if goal.mode not in MODES or goal.side not in SIDES:
-            return f"mode must be one of {', '.join(MODES)} and side one of {', '.join(SIDES)}"
+        if goal.mode not in LEARNING_MODES or goal.side not in SIDES:
+            return f"mode must be one of {', '.join(LEARNING_MODES)} and side one of {', '.join(SIDES)}"
         if goal.header.frame_id != FIXED_FRAME:
             return f"task_pose must be given in {FIXED_FRAME}, not '{goal.header.frame_id}'"
         return self._known(goal.action)
 
     def _check_report(self, goal: learn_report_goal_t) -> str | None:
-        if goal.side not in SIDES or goal.source not in ("practice", "execution", "retry"):
-            return "side must be left or right, source practice, execution or retry"
+        if goal.side not in SIDES or goal.source not in ("practice", "execution", "retry", "baseline"):
+            return "side must be left or right, source practice, execution, retry or baseline"
         return self._known(goal.action)
 
     def _check_practice(self, goal: learn_practice_goal_t) -> str | None:
@@ -115,12 +116,13 @@ class LearnerService:
         action = self.store.create_action(
             goal.action, deployment=goal.deployment, behavior=goal.behavior, verification=goal.verification,
             seed=goal.seed, verification_params=json.loads(goal.verification_params or "{}"),
-            complement=goal.complement or None)
+            complement=goal.complement or None, query=goal.query or "active")
         for pose in poses:
             self.store.add_practice_pose(action.name, pose)
         result = learn_init_result_t()
+        baseline = "random queries (the baseline), " if action.query == "random" else ""
         result.message = (f"action '{action.name}': {goal.behavior} at {action.deployment}, judged by "
-                          f"{action.verification}, {len(poses)} practice poses"
+                          f"{action.verification}, {baseline}{len(poses)} practice poses"
                           f"{f', complement {action.complement}' if action.complement else ''}")
         self.ctx.log.info(result.message)
         return result
@@ -138,7 +140,8 @@ class LearnerService:
         needs = verifier(self.store.action(goal.action).verification).needs
         before = self.sensors.snapshot(needs, goal.side, scan.rgb)
         stored = self.learner.add_scan(goal.action, view, before, stamp=scan.stamp)
-        answer = self.learner.query(stored) if goal.mode == "train" else self.learner.pick(stored, list(goal.failed))
+        answer = (self.learner.query(stored) if goal.mode == "train" else self.learner.at_user_point(stored)
+                  if goal.mode == "baseline" else self.learner.pick(stored, list(goal.failed)))
         with self._lock:
             self._answers[stored.id] = answer
             practice = self._practice
@@ -163,12 +166,18 @@ class LearnerService:
         after = self.sensors.snapshot(needs, goal.side, rgb)
         with self._lock:
             answer = self._answers.pop(goal.scan, None)
+        result = learn_report_result_t()
+        if goal.source == "baseline":
+            verdict = self.learner.judge(view, goal.candidate, after)
+            self.ctx.log.info("%s: baseline try %s (%s)", goal.action, "success" if verdict.success else "failure",
+                              verdict.text)
+            result.success, result.reading, result.text = verdict.success, verdict.reading, verdict.text
+            return result
         source = "seed" if answer is not None and answer.seed_phase and goal.source == "practice" else goal.source
         outcome = self.learner.report(view, goal.candidate, after, source, goal.child_outcome,
                                       stamp=self.ctx.clock.now())
         self.ctx.log.info("%s: label %d %s (%s)", goal.action, outcome.label,
                           "success" if outcome.verdict.success else "failure", outcome.verdict.text)
-        result = learn_report_result_t()
         result.success, result.reading, result.text = outcome.verdict.success, outcome.verdict.reading, \
             outcome.verdict.text
         result.label, result.labels = outcome.label, outcome.successes + outcome.failures

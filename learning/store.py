@@ -41,7 +41,7 @@ from rosco.errors import UserError
 from rosco.files import make_folder, write_file_atomically
 from rosco.paths import rosco_home
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2         # 2: actions.query (how practice picks its tries)
 DATABASE_FILE = "learner.sqlite"
 IMAGES_DIR = "images"
 BUSY_TIMEOUT_S = 10.0
@@ -49,6 +49,7 @@ ORPHAN_AGE_S = 60.0       # an unreferenced image younger than this may be a sca
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,47}$")
 FUNCTION_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]{0,99}$")
 IMAGE_NAME_PATTERN = re.compile(r"^[a-z][a-z0-9_]{0,31}\.[a-z0-9]{1,8}$")     # "rgb.jpg", "depth.png"
+QUERIES: tuple[str, ...] = ("active", "random")    # practice's query: the margin rule, or the random baseline
 Source = Literal["seed", "practice", "execution", "retry"]
 SOURCES: tuple[str, ...] = ("seed", "practice", "execution", "retry")
 FEATURES = np.dtype("<f4")           # candidates' positions and features
@@ -68,7 +69,8 @@ CREATE TABLE actions (
     seed_frame TEXT NOT NULL,
     seed_x REAL NOT NULL, seed_y REAL NOT NULL, seed_z REAL NOT NULL,
     created TEXT NOT NULL,
-    updated TEXT NOT NULL
+    updated TEXT NOT NULL,
+    query TEXT NOT NULL DEFAULT 'active' CHECK (query IN ('active', 'random'))
 ) STRICT;
 CREATE TABLE practice_poses (
     id INTEGER PRIMARY KEY,
@@ -185,6 +187,7 @@ class Action:
     complement: str | None = None       # the complementary action B*'s name (it may be created later)
     created: str = ""
     updated: str = ""
+    query: str = "active"               # how practice picks its tries: QUERIES
 
 
 @dataclass(frozen=True)
@@ -388,8 +391,12 @@ class LearnerStore:
     # -- actions -------------------------------------------------------------------------
     def create_action(self, name: str, *, deployment: str, behavior: str, verification: str,
                       seed: Sequence[float], verification_params: Mapping[str, Any] | None = None,
-                      complement: str | None = None, seed_frame: str | None = None) -> Action:
+                      complement: str | None = None, seed_frame: str | None = None,
+                      query: str = "active") -> Action:
         check_name(name)
+        if query not in QUERIES:
+            raise LearnerStoreError(f"query {query!r} is not one of {', '.join(QUERIES)}: 'active' asks at the "
+                                    f"boundary, 'random' is the baseline that asks anywhere")
         check_name(deployment, "deployment name")
         if complement is not None:
             check_name(complement, "complementary action name")
@@ -409,9 +416,9 @@ class LearnerStore:
                 raise LearnerStoreError(f"action '{name}' already exists in the learner database {self.path}: "
                                         f"pick another name")
             db.execute("INSERT INTO actions (name, deployment, behavior, complement, verification, "
-                       "verification_params, seed_frame, seed_x, seed_y, seed_z, created, updated) "
-                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                       (name, deployment, behavior, complement, verification, params, frame, *xyz, now, now))
+                       "verification_params, seed_frame, seed_x, seed_y, seed_z, created, updated, query) "
+                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                       (name, deployment, behavior, complement, verification, params, frame, *xyz, now, now, query))
             return self._action(db, name)
 
     def update_action(self, name: str, *, complement: str | None = UNCHANGED, behavior: str = UNCHANGED,
@@ -945,7 +952,15 @@ class LearnerStore:
             if missing:
                 raise LearnerStoreError(f"the learner database {self.path} lacks its table(s) {', '.join(missing)}: "
                                         f"move it away to start afresh")
-            return True     # schema 1 is the first: nothing to upgrade yet
+            if version == SCHEMA_VERSION:
+                return True
+            if not write:
+                return False
+            # 1 -> 2: every action made before practised with the margin rule.
+            db.execute("ALTER TABLE actions ADD COLUMN query TEXT NOT NULL DEFAULT 'active' "
+                       "CHECK (query IN ('active', 'random'))")
+            db.execute("UPDATE meta SET value = ? WHERE key = 'schema'", (str(SCHEMA_VERSION),))
+            return True
         if tables:
             raise LearnerStoreError(f"{self.path} is not a learner database (it has tables "
                                     f"{', '.join(sorted(tables))}): move it away")
@@ -1040,7 +1055,7 @@ class LearnerStore:
 def _row_to_action(row: sqlite3.Row) -> Action:
     return Action(row["name"], row["deployment"], row["behavior"], row["verification"],
                   json.loads(row["verification_params"]), (row["seed_x"], row["seed_y"], row["seed_z"]),
-                  row["seed_frame"], row["complement"], row["created"], row["updated"])
+                  row["seed_frame"], row["complement"], row["created"], row["updated"], row["query"])
 
 
 def _row_to_label(row: sqlite3.Row, action: str) -> Label:

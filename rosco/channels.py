@@ -90,7 +90,7 @@ JOINT_TRAJECTORY = ActionSpec("arm/joint_trajectory", lcmtypes.joint_trajectory_
                               server="arm", clients=_ARM_CLIENTS,
                               description="splined joint-space trajectory through key frames")
 TUCK = ActionSpec("arm/tuck", lcmtypes.tuck_goal_t, lcmtypes.arm_motion_feedback_t, lcmtypes.tuck_result_t,
-                  server="arm", clients=_ARM_CLIENTS,
+                  server="arm", clients=(*_ARM_CLIENTS, "learner"),
                   description="tuck/untuck each arm with the PR2 tuck action's safe ordering")
 VELOCITY_PRIORITY = ActionSpec("arm/velocity_priority", lcmtypes.velocity_priority_goal_t,
                                lcmtypes.velocity_priority_feedback_t, lcmtypes.velocity_priority_result_t,
@@ -123,7 +123,7 @@ GRIPPER_WAIT_FOR_EVENT = ActionSpec("gripper/wait_for_event", lcmtypes.gripper_w
 GRIPPER_ACTIONS: tuple[ActionSpec, ...] = (GRIPPER, GRIPPER_WAIT_FOR_EVENT)
 # --- services/base actions ---
 NAVIGATE = ActionSpec("base/navigate", lcmtypes.navigate_goal_t, lcmtypes.navigate_feedback_t,
-                      lcmtypes.navigate_result_t, server="base", clients=("executive", "benchmarks"),
+                      lcmtypes.navigate_result_t, server="base", clients=("executive", "learner", "benchmarks", "experiments"),
                       description="obstacle-aware navigation to a pose in any frame (needs tucked arms)")
 NAVIGATE_REFINED = ActionSpec("base/navigate_refined", lcmtypes.navigate_goal_t, lcmtypes.navigate_feedback_t,
                               lcmtypes.navigate_result_t, server="base", clients=("executive", "benchmarks"),
@@ -158,6 +158,10 @@ LEARN_PRACTICE = ActionSpec("learner/practice", lcmtypes.learn_practice_goal_t, 
 LEARN_STATUS = ActionSpec("learner/status", lcmtypes.learn_status_goal_t, lcmtypes.learn_feedback_t,
                           lcmtypes.learn_status_result_t, server="learner", clients=_LEARN_CLIENTS,
                           description="the learner's actions: labels, classifier, stop reason")
+# A learning node's modes: try where the learner asks (train), act where it predicts success
+# (execute), or act at the user's rough point, judged but never learned from (baseline: the
+# experiments' no-learning arm).
+LEARNING_MODES = ("train", "execute", "baseline")
 LEARN_ACTIONS: tuple[ActionSpec, ...] = (LEARN_INIT, LEARN_CLASSIFY, LEARN_REPORT, LEARN_PRACTICE, LEARN_STATUS)
 
 ACTIONS: tuple[ActionSpec, ...] = (PING, BENCH_NOOP, BENCH_NOOP_THREADED, SNAPSHOT, RESET_ROBOT, *ARM_ACTIONS, *GRIPPER_ACTIONS,

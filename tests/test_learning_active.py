@@ -57,8 +57,8 @@ def balanced_accuracy(predicted: np.ndarray, truth: np.ndarray) -> float:
 def labels_to_reach(seed: int, active: bool, target: float, budget: int) -> int:
     """Labels the training loop needs to reach `target` on the held-out grid (budget + 1: never).
 
-    Both arms run the same seed phase; then the active arm asks next_query, the random arm
-    takes a random candidate of the scan.
+    Both arms run the same seed phase; then the active arm asks next_query at the boundary, the
+    random arm asks it for a random eligible candidate (the product's baseline query).
     """
     params = ActiveParams(label_budget=budget)
     device = Device(seed)
@@ -72,11 +72,12 @@ def labels_to_reach(seed: int, active: bool, target: float, budget: int) -> int:
         candidates = device.features(positions)
         first = None
         for scan_labels in range(min(params.labels_per_scan, stop.budget_left(len(labels)))):
-            query = next_query(classifier, candidates, positions, SEED_POINT, np.array(tried), scan_labels, params)
+            query = next_query(classifier, candidates, positions, SEED_POINT, np.array(tried), scan_labels, params,
+                               rng=None if active else device.rng)
             first = first or query
             if query.index is None:
                 break
-            pick = query.index if active or not classifier.trained else int(device.rng.integers(len(positions)))
+            pick = query.index
             features.append(candidates[pick])
             tried.append(positions[pick])
             labels.append(device.outcome(positions[pick]))
@@ -214,3 +215,17 @@ def test_parameters_are_declared_with_units_and_checked() -> None:
     assert described["seed_radius_m"] == (0.5, "m") and described["quiet_scans"] == (4, "scans")
     with pytest.raises(ValueError, match="must be > 0: gamma"):
         ActiveParams(gamma=0.0)
+
+
+def test_with_few_labels_an_empty_margin_is_not_believed_the_nearest_to_the_boundary_is_asked() -> None:
+    """Regression: a pair converged after 4 labels, 2 of each, in a launched set."""
+    features, labels, _ = separable_classifier()
+    few = np.array([0, 1, len(labels) - 2, len(labels) - 1])
+    classifier = train(features[few], labels[few])
+    positions = np.zeros((len(few), 3))
+    positions[:, 1] = np.linspace(-0.2, 0.2, len(few))
+    query = next_query(classifier, features[few], positions, SEED_POINT, np.empty((0, 3)))
+    assert (query.reason, query.in_margin) == (BOUNDARY, 0) and query.index is not None
+    believed = next_query(classifier, features[few], positions, SEED_POINT, np.empty((0, 3)),
+                          params=ActiveParams(min_labels=4))
+    assert believed.reason == CONVERGED

@@ -153,6 +153,19 @@ def test_the_runs_learning_mode_overrides_the_node_and_train_labels_one_try(tmp_
     assert [g.mode for g in learner.classified] == ["train"] and [g.source for g in learner.reported] == ["practice"]
 
 
+@pytest.mark.parametrize("verdict, outcome", [(True, "succeeded"), (False, "failed")])
+def test_baseline_mode_acts_once_where_the_learner_says_and_is_judged_without_a_label(tmp_path, bus, services,
+                                                                                    verdict, outcome):
+    learner = FakeLearner(bus, services, points=[(0.0, 0.0, 0.0)], verdicts=[verdict])
+    try:
+        executor = run(tmp_path, services, mode="baseline")
+    finally:
+        learner.close()
+    assert executor.nodes["learned"].outcome == outcome       # no retry after a failure
+    assert [g.mode for g in learner.classified] == ["baseline"] and [g.source for g in learner.reported] == ["baseline"]
+    assert "baseline try: " in executor.nodes["learned"].reason and "label" not in executor.nodes["learned"].reason
+
+
 def test_nothing_to_try_ends_training_without_running_the_child(tmp_path, bus, services):
     learner = FakeLearner(bus, services, points=[None], verdicts=[])
     try:

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from learning.active import BOUNDARY, FAILURE, SEED, SUCCESS, ActiveParams
+from learning.active import BOUNDARY, FAILURE, RANDOM, SEED, SUCCESS, ActiveParams
 from learning.features import Sampling, patch_features
 from learning.learner import PRACTICE_SAMPLING, Answer, CameraView, Learner, Outcome, ScanView, basis_from_store
 from learning.store import LearnerStore, LearnerStoreError
@@ -441,3 +441,38 @@ def test_a_restarted_learner_decides_exactly_as_before_from_the_store_alone(prac
                                        rtol=0, atol=1e-12)
         assert restarted.pick(view, []) == practice.learner.pick(view, [])
         assert restarted.query(view) == practice.learner.query(view)
+
+
+def test_an_action_made_with_random_queries_samples_eligible_candidates_once_it_has_a_classifier(tmp_path):
+    """The random-sampling baseline of the experiments: the same seed phase, then no margin rule."""
+    store = LearnerStore("default", root=tmp_path / "learning")
+    store.create_action(ACTION, deployment="hall_light", behavior="behaviors/light_switch.yaml",
+                        verification="light_switch", seed=USER_POINT, query="random")
+    learner = Learner(store, seed=0)
+    view, shot = scan(learner, camera_at(), 1)
+    answers = []
+    for n in range(12):
+        answer = learner.query(view)
+        answers.append(answer)
+        learner.report(view, answer.index, after(shot, works(view.positions[answer.index]), 10 + n), "practice",
+                       "succeeded")
+    reasons = [a.reason for a in answers]
+    trained = reasons.index(RANDOM)
+    assert trained >= 2 and all(a.seed_phase for a in answers[:trained]), reasons
+    assert set(reasons[trained:]) == {RANDOM}, reasons
+    picked = view.positions[[a.index for a in answers[trained:]]]
+    assert np.ptp(np.linalg.norm(picked - np.asarray(USER_POINT), axis=1)) > 0.03   # anywhere, not one place
+    store.close()
+
+
+def test_a_baseline_try_acts_nearest_the_users_point_and_is_judged_without_a_label(practice):
+    view = practice.views[-1]
+    labels = practice.store.label_count(ACTION)
+    answer = practice.learner.at_user_point(view)
+    distances = np.linalg.norm(view.positions - np.asarray(USER_POINT), axis=1)
+    assert answer.index == int(np.argmin(distances)) and "baseline" in answer.reason
+    shot = shoot(camera_at(*PRACTICE_CAMERAS[len(practice.views) - 1]), 900)
+    point = view.positions[answer.index]
+    verdict = practice.learner.judge(view, answer.index, after(shot, works(point), 901))
+    assert verdict.success == works(point)
+    assert practice.store.label_count(ACTION) == labels

@@ -283,6 +283,26 @@ def test_a_newer_schema_or_a_foreign_database_is_refused_naming_the_file(store: 
         LearnerStore("elsewhere")
 
 
+def test_a_schema_1_database_is_upgraded_in_place_and_its_actions_keep_the_margin_rule(store: LearnerStore):
+    path = store.path
+    store.close()
+    with sqlite3.connect(path) as db:       # as ROSCo wrote it before actions had a query
+        db.execute("ALTER TABLE actions DROP COLUMN query")
+        db.execute("UPDATE meta SET value = '1' WHERE key = 'schema'")
+    with LearnerStore("default") as upgraded:
+        assert upgraded.action("light_on").query == "active"
+        assert upgraded.action("light_on").complement == "light_off"
+        upgraded.create_action("light_on_random", **SWITCH, seed=(0, 0, 0), query="random")
+        assert upgraded.action("light_on_random").query == "random"
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()[0] == str(SCHEMA_VERSION)
+
+
+def test_an_unknown_query_is_refused_with_the_known_ones(store: LearnerStore):
+    with pytest.raises(LearnerStoreError, match="query 'smart' is not one of active, random"):
+        store.create_action("light_off", **SWITCH, seed=(0, 0, 0), query="smart")
+
+
 def test_readers_see_only_committed_rows(store: LearnerStore):
     scan = store.add_scan("light_on", *candidates())
     store.add_label("light_on", scan.id, 0, 1, "practice")

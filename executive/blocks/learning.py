@@ -5,7 +5,9 @@ Thesis chapter 6: the learner picks a 3D point from a scan of the device (its ac
 becomes that point with the user's orientation, moved `offset` out along the surface normal
 (the task frame's x), and the child runs there. The learner then judges the try from the robot's
 sensors with the action's verification function and adds the label. A failed execution is
-retried at the next best point, `retries` times. The situating states stay outside, before it.
+retried at the next best point, `retries` times. In `baseline` mode the child runs once at the
+candidate nearest the user's point and the try is judged but adds no label: the experiments'
+no-learning arm. The situating states stay outside, before it.
 Inside the child, `task_frame` is the learned frame; after it, the deployment's again.
 """
 from __future__ import annotations
@@ -19,7 +21,7 @@ from lcmtypes import learn_classify_goal_t, learn_report_goal_t
 from executive.blocks import Block, BlockContext, register
 from executive.blocks._motion import SIDE, call
 from executive.params import Param
-from rosco.channels import LEARN_CLASSIFY, LEARN_REPORT
+from rosco.channels import LEARN_CLASSIFY, LEARN_REPORT, LEARNING_MODES
 from rosco.frames import FrameError, Transform
 
 FIXED_FRAME = "odom"          # the learned frame hangs from it: it stays put while the arm works
@@ -40,8 +42,9 @@ class Learning(Block):
     runs_child = True
     outcomes = ("failed", "nothing_to_try")
     params = (Param("action", "str", "the learner's name for this behavior at this device (`rosco learn init`)"),
-              Param("mode", "choice", "train: try where the learner asks; execute: act where it predicts success",
-                    "execute", choices=("train", "execute")),
+              Param("mode", "choice", "train: try where the learner asks; execute: act where it predicts success; "
+                    "baseline: act at the user's point, judged but not learned from", "execute",
+                    choices=LEARNING_MODES),
               Param("verify", "choice", "how the effect is judged from the sensors (its thresholds: "
                     "`rosco learn status ACTION`)", "light_switch", choices=VERIFICATIONS),
               Param("complement", "str", "the action that undoes this one (switch off for switch on): practice "
@@ -61,7 +64,7 @@ class Learning(Block):
             return ctx.abort(f"no task frame to learn in ({err}): run on a deployment, or situate first")
         bound = ctx.services.named_frame(TASK_FRAME)
         failed: list[int] = []
-        tries = 1 if mode == "train" else 1 + params["retries"]
+        tries = 1 + params["retries"] if mode == "execute" else 1
         for attempt in range(1, tries + 1):
             outcome, query = call(ctx, LEARN_CLASSIFY, _classify_goal(params, mode, task, failed),
                                   timeout=CLASSIFY_TIMEOUT_S)
@@ -88,7 +91,8 @@ class Learning(Block):
                                     timeout=REPORT_TIMEOUT_S)
             if outcome != "succeeded":
                 return outcome if outcome != "timed_out" else "aborted"
-            ctx.report(f"label {verdict.label}: {verdict.text} ({verdict.successes} successes, "
+            ctx.report(f"baseline try: {verdict.text}" if mode == "baseline" else
+                       f"label {verdict.label}: {verdict.text} ({verdict.successes} successes, "
                        f"{verdict.failures} failures)")
             if verdict.success:
                 return "succeeded"
@@ -110,6 +114,6 @@ def _report_goal(params: dict[str, Any], mode: str, query: Any, attempt: int,
                  child_outcome: str) -> learn_report_goal_t:
     goal = learn_report_goal_t()
     goal.action, goal.scan, goal.candidate, goal.side = params["action"], query.scan, query.candidate, params["side"]
-    goal.source = "practice" if mode == "train" else "execution" if attempt == 1 else "retry"
+    goal.source = {"train": "practice", "baseline": "baseline"}.get(mode, "execution" if attempt == 1 else "retry")
     goal.child_outcome = child_outcome
     return goal

@@ -1,0 +1,86 @@
+"""The behavior pairs the learning experiment trains (thesis tables 9 to 12), and how the
+simulator's ground truth says whether each action's effect happened.
+
+A pair is two actions on one device, each the other's complement: switch off and on, pull and
+push. Each action names its behavior (a shipped file with a `learning` node of that action) and
+its deployment (a drawer's push acts on the open drawer's deployment).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+OPEN_M = 0.10       # a drawer this far out was pulled open (the pull behaviors leave it ~29 cm out)
+CLOSED_M = 0.05     # and this far in, pushed closed
+
+
+@dataclass(frozen=True)
+class Effect:
+    """What ground truth must show after the action: a room's light on/off, or a drawer out/in."""
+
+    kind: str                   # "light" or "drawer"
+    where: str                  # the room, or "mechanism/drawer"
+    present: bool               # light on / drawer open
+
+    def holds(self, lights: dict[str, bool], mechanisms: dict[str, dict[str, Any]]) -> bool:
+        if self.kind == "light":
+            return bool(lights[self.where]) == self.present
+        mechanism, drawer = self.where.split("/")
+        out = float(mechanisms[mechanism][drawer])
+        return out > OPEN_M if self.present else out < CLOSED_M
+
+    def describe(self) -> str:
+        if self.kind == "light":
+            return f"the {self.where.replace('_', ' ')} light {'on' if self.present else 'off'}"
+        mechanism, drawer = self.where.split("/")
+        return (f"the {drawer} drawer of {mechanism} more than {OPEN_M * 100:g} cm out" if self.present else
+                f"the {drawer} drawer of {mechanism} less than {CLOSED_M * 100:g} cm out")
+
+
+@dataclass(frozen=True)
+class Act:
+    action: str
+    deployment: str
+    effect: Effect
+    label: str                  # its row in the tables, as the thesis names them
+
+    @property
+    def behavior(self) -> str:
+        return f"behaviors/learning/{self.action}.yaml"
+
+
+@dataclass(frozen=True)
+class Pair:
+    name: str
+    device: str                 # what it is, for the report
+    first: Act
+    second: Act
+
+    @property
+    def acts(self) -> tuple[Act, Act]:
+        return self.first, self.second
+
+    def complement(self, act: Act) -> Act:
+        return self.second if act is self.first else self.first
+
+
+def _lights(name: str, room: str, deployment: str, device: str) -> Pair:
+    return Pair(name, device,
+                Act(f"{name}_off", deployment, Effect("light", room, False), f"{device} off"),
+                Act(f"{name}_on", deployment, Effect("light", room, True), f"{device} on"))
+
+
+def _drawer(name: str, drawer: str, deployment: str, device: str) -> Pair:
+    where = f"bedroom_drawers/{drawer}"
+    return Pair(name, device,
+                Act(f"{name}_pull", deployment, Effect("drawer", where, True), f"{device} open"),
+                Act(f"{name}_push", f"{deployment}_open", Effect("drawer", where, False), f"{device} close"))
+
+
+PAIRS: dict[str, Pair] = {pair.name: pair for pair in (
+    _lights("living_light", "living_room", "living_light", "Living room switch"),
+    _lights("kitchen_light", "kitchen", "kitchen_light", "Kitchen switch"),
+    _lights("bedroom_light", "bedroom", "bedroom_light", "Bedroom switch"),
+    _drawer("bedroom_drawers", "top", "bedroom_drawers", "Top drawer (bar handle)"),
+    _drawer("bedroom_drawers_middle", "middle", "bedroom_drawers_middle", "Middle drawer (knob)"),
+)}

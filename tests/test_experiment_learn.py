@@ -1,0 +1,90 @@
+"""The learning experiment's parts that need no simulator: the random twin's behavior, the ground
+truth effects, the figures and the report (the experiment itself is a command with a report)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from executive.behavior import load_behavior
+from experiments.learn import Experiment, Settings, State, twin_name
+from experiments.learn_report import arm_figures, summarize, write_report
+from experiments.pairs import PAIRS
+from learning.store import LearnerStore
+from rosco.errors import UserError
+
+
+def trial(action: str, arm: str, n: int, tries: int, success: bool, **extra) -> dict:
+    return {"pair": "living_light", "action": action, "arm": arm, "trial": n, "start": [2.5, 2.0, 0.0],
+            "tries": tries, "success": success, **extra}
+
+
+def test_the_random_twin_is_the_same_behavior_with_its_learning_node_renamed(tmp_path: Path):
+    pair = PAIRS["living_light"]
+    experiment = Experiment(Settings(["living_light"]), tmp_path / "report")
+    path = experiment._twin_behavior(pair.first, pair)
+    twin = load_behavior(path)              # it validates, and its sub-machine file is found from the work folder
+    original = load_behavior(Path("behaviors/learning/living_light_off.yaml"))
+    nodes, originals = dict(twin.walk()), dict(original.walk())
+    assert nodes["learned_swipe"].params["action"] == twin_name("living_light_off")
+    assert nodes["learned_swipe"].params["complement"] == "living_light_on"
+    assert set(nodes) == set(originals) and "situate/refine" in nodes    # the sub-machine was loaded
+    assert path.parent == tmp_path / "report" / ".work" / "behaviors"
+
+
+def test_effects_read_lights_and_drawers_from_the_ground_truth():
+    off, on = PAIRS["living_light"].acts
+    lights = {"living_room": False, "kitchen": True}
+    assert off.effect.holds(lights, {}) and not on.effect.holds(lights, {})
+    pull, push = PAIRS["bedroom_drawers"].acts
+    drawers = {"bedroom_drawers": {"top": 0.29, "middle": 0.0, "bottom": 0.0}}
+    assert pull.effect.holds({}, drawers) and not push.effect.holds({}, drawers)
+    drawers["bedroom_drawers"]["top"] = 0.07           # neither pulled open nor pushed closed
+    assert not pull.effect.holds({}, drawers) and not push.effect.holds({}, drawers)
+    assert push.deployment == "bedroom_drawers_open"    # the push acts on the open drawer
+
+
+def test_arm_figures_count_tries_only_of_successful_trials():
+    trials = [trial("a", "learned", 1, 1, True), trial("a", "learned", 2, 2, True),
+              trial("a", "learned", 3, 3, True), trial("a", "learned", 4, 4, False),
+              trial("a", "learned", 5, 0, False, note="not run: base/navigate to the start pose failed 2 times")]
+    figures = arm_figures(trials)         # the trial not run counts for no arm
+    assert (figures["trials"], figures["first_try"], figures["within_2"], figures["success"]) == (4, 0.25, 0.5, 0.75)
+    assert figures["tries_until_success"] == [1, 2, 3] and figures["failures"] == 1 and figures["not_run"] == 1
+
+
+def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_path: Path):
+    state = State(vars(Settings(["living_light"], trials=2, budget=30, seed=7)) | {"arms": ["learned", "random",
+                                                                                           "no_learning"]})
+    state.steps["train:living_light_off"] = {"labels_at_stop": 21, "positives": 8, "negatives": 13,
+                                             "converged": True, "stop_reason": "converged: ...", "wall_s": 300.0}
+    state.steps["train:living_light_off_random"] = {"labels_at_stop": 21, "positives": 5, "negatives": 16}
+    state.trials = [trial("living_light_off", "learned", 1, 1, True), trial("living_light_off", "learned", 2, 2, True),
+                    trial("living_light_off", "random", 1, 1, False), trial("living_light_off", "random", 2, 1, True),
+                    trial("living_light_off", "no_learning", 1, 1, False),
+                    trial("living_light_off", "no_learning", 2, 1, False)]
+    with LearnerStore("default", root=tmp_path / "store"):
+        pass                                                # an empty store: no labels, no overlays
+    summary = write_report(state, tmp_path / "report", tmp_path / "store")
+    off = summary["actions"]["living_light_off"]
+    assert (off["examples"], off["first_try"], off["within_2"]) == (21, 0.5, 1.0)
+    assert off["baselines"]["random"]["first_try"] == 0.5 and off["baselines"]["no_learning"]["first_try"] == 0.0
+    assert summary["first_try_success"] == 0.5 and summary["baseline_first_try_success"] == 0.0
+    assert json.loads((tmp_path / "report" / "summary.json").read_text()) == summary
+    readme = (tmp_path / "report" / "README.md").read_text()
+    assert "| Living room switch off (`living_light_off`) | 8 | 13 | 21 | converged: ... | 5 / 16 |" in readme
+    assert "| Living room switch off | 1 | 1 | 0 | 0 | 50 % | 0 % |" in readme
+    assert "seed 7" in readme
+    assert (tmp_path / "report" / "trials.csv").read_text().count("\n") == 1 + len(state.trials)
+    assert summarize(state)["actions"]["living_light_on"]["trials"] == 0       # not run yet: no figures
+
+
+def test_going_on_needs_the_same_seed_and_budget_and_unknown_pairs_are_named(tmp_path: Path):
+    out = tmp_path / "report"
+    Experiment(Settings(["living_light"], seed=1, budget=40), out).state.save(out / ".work" / "state.json")
+    with pytest.raises(UserError, match="seed 1 and budget 40 is under way there"):
+        Experiment(Settings(["living_light"], seed=2, budget=40), out)
+    Experiment(Settings(["living_light", "kitchen_light"], seed=1, budget=40), out)     # more pairs: fine
+    with pytest.raises(UserError, match="no pair hall_light; known: living_light, kitchen_light"):
+        Experiment(Settings(["hall_light"]), tmp_path / "other")

@@ -141,6 +141,7 @@ def detail_lines(s: ActionSummary) -> list[str]:
              f"  deployment:    {s.deployment} (behavior {s.behavior})",
              f"  verification:  {s.verification}{params}",
              f"  complement:    {s.complement or 'none'}",
+             f"  queries:       {'random (the random-sampling baseline)' if s.query == 'random' else 'active'}",
              f"  labels:        {s.labels}: {_count(s.successes, 'success', 'successes')}, "
              f"{_count(s.failures, 'failure')}, on {_count(s.scans, 'scan')}",
              f"  classifier:    {_classifier_text(s)}{trained}",

@@ -66,6 +66,7 @@ class Settings:
     seed: int = 0
     arms: tuple[str, ...] = ARMS
     random_baseline: bool = True
+    seed_error_cm: float = 2.0   # the user's rough point: this far off the deployment's (σ per axis, on the surface)
 
 
 @dataclass
@@ -199,12 +200,13 @@ class Experiment:
                 if self._known(action):       # made before an interruption, not yet recorded
                     self._step_done(key, {"behavior": str(behavior), "query": query})
                     continue
+                point = self._rough_point(act)
                 done = self._rosco("learn", "init", str(behavior), "--deployment", act.deployment,
-                                   "--query", query)
+                                   "--query", query, "--seed=" + ",".join(f"{v:.2f}" for v in point))
                 if done.returncode:
                     raise RuntimeError(f"learn init {action}: {done.stdout[-800:]}{done.stderr[-800:]}")
                 self.say(done.stdout.strip())
-                self._step_done(key, {"behavior": str(behavior), "query": query})
+                self._step_done(key, {"behavior": str(behavior), "query": query, "seed_point_cm": point})
 
     def _twin_behavior(self, act: Act, pair: Pair) -> Path:
         """The behavior with its learning node renamed to the twin action (same complement), and its
@@ -290,6 +292,13 @@ class Experiment:
             self._rosco("learn", "run", other.action, check=False)
         return None if not self.truth.holds(act) else (
             f"not run: {act.effect.describe()} already, and {other.action} could not undo it in {RESETS} runs")
+
+    def _rough_point(self, act: Act) -> list[float]:
+        """The user's rough point in the task frame (cm): on the surface (x 0), off in y and z by
+        seed_error_cm (σ); the same for an action and its twin."""
+        rng = np.random.default_rng([self.settings.seed, zlib.crc32(act.action.encode()), 1])
+        y, z = rng.normal(0.0, self.settings.seed_error_cm, 2)
+        return [0.0, round(float(y), 2), round(float(z), 2)]
 
     def _start_pose(self, act: Act, n: int) -> tuple[float, float, float]:
         """Seeded by the experiment's seed, the action and the trial: the same for every arm."""

@@ -203,8 +203,15 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         "# Learning where behaviors succeed: thesis tables 9 and 10 in simulation",
         "",
         f"Made by `rosco experiment learn --pairs {','.join(s['pairs'])} --trials {s['trials']} --budget {s['budget']} "
-        f"--seed {s['seed']}` (seed {s['seed']}). The simulator ran with its default camera errors and base "
-        "odometry noise; success is the simulator's ground truth. See docs/learning.md for what each step does.",
+        f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g}` (seed {s['seed']}). The simulator ran "
+        "with its default camera errors and base odometry noise; success is the simulator's ground truth. See "
+        "docs/learning.md for what each step does.",
+        "",
+        f"The user's rough point of each action, in cm in the task frame (drawn with σ "
+        f"{s.get('seed_error_cm', 0.0):g} cm on the surface): "
+        + ", ".join(f"{key.split(':', 1)[1]} ({', '.join(f'{v:g}' for v in step.get('seed_point_cm', [0, 0, 0]))})"
+                    for key, step in state.steps.items()
+                    if key.startswith("init:") and step.get("query") == "active") + ".",
         "",
         "## Table 9: training examples gathered for each action",
         "",

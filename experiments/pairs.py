@@ -19,7 +19,7 @@ class Effect:
     """What ground truth must show after the action: a room's light on/off, or a drawer out/in."""
 
     kind: str                   # "light" or "drawer"
-    where: str                  # the room, or "mechanism/drawer"
+    where: str                  # the room (its ceiling light) or "room/lamp"; or "mechanism/drawer"
     present: bool               # light on / drawer open
 
     def holds(self, lights: dict[str, bool], mechanisms: dict[str, dict[str, Any]]) -> bool:
@@ -31,7 +31,10 @@ class Effect:
 
     def describe(self) -> str:
         if self.kind == "light":
-            return f"the {self.where.replace('_', ' ')} light {'on' if self.present else 'off'}"
+            room, _, lamp = self.where.partition("/")
+            light = f"{lamp.replace('_', ' ')} of the {room.replace('_', ' ')}" if lamp else \
+                f"{room.replace('_', ' ')} light"
+            return f"the {light} {'on' if self.present else 'off'}"
         mechanism, drawer = self.where.split("/")
         return (f"the {drawer} drawer of {mechanism} more than {OPEN_M * 100:g} cm out" if self.present else
                 f"the {drawer} drawer of {mechanism} less than {CLOSED_M * 100:g} cm out")
@@ -70,6 +73,13 @@ def _lights(name: str, room: str, deployment: str, device: str) -> Pair:
                 Act(f"{name}_on", deployment, Effect("light", room, True), f"{device} on"))
 
 
+def _rocker(name: str, lamp: str, device: str) -> Pair:
+    """The lamp is off at the start: on first."""
+    return Pair(name, device,
+                Act(f"{name}_on", name, Effect("light", lamp, True), f"{device} on"),
+                Act(f"{name}_off", name, Effect("light", lamp, False), f"{device} off"))
+
+
 def _drawer(name: str, drawer: str, deployment: str, device: str) -> Pair:
     where = f"bedroom_drawers/{drawer}"
     return Pair(name, device,
@@ -83,4 +93,6 @@ PAIRS: dict[str, Pair] = {pair.name: pair for pair in (
     _lights("bedroom_light", "bedroom", "bedroom_light", "Bedroom switch"),
     _drawer("bedroom_drawers", "top", "bedroom_drawers", "Top drawer (bar handle)"),
     _drawer("bedroom_drawers_middle", "middle", "bedroom_drawers_middle", "Middle drawer (knob)"),
+    _rocker("living_rocker", "living_room/floor_lamp", "Living room rocker (decora)"),
+    _rocker("closet_rocker", "kitchen/counter_lamp", "Kitchen rocker (mini)"),
 )}

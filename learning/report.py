@@ -70,6 +70,7 @@ class ActionSummary:
     stop_reason: str | None             # why learning stopped; None: it goes on (or never started)
     margin: int | None                  # candidates inside the margin, as the last history entry counted
     practice_poses: tuple[PoseSummary, ...]
+    query: str = "active"               # how practice picks its tries (store.QUERIES)
 
     def to_json(self) -> dict[str, Any]:
         """Plain values for json.dumps (tuples become lists)."""
@@ -96,7 +97,7 @@ def summarize(store: LearnerStore, action: str) -> ActionSummary:
         None if record is None else record.version, None if record is None else record.hyperparameters,
         None if record is None else record.trained_on_labels, last[0].stop_reason if last else None,
         last[0].margin if last else None,
-        tuple(PoseSummary(p.order, p.pose, p.visits, p.finished) for p in store.practice_poses(action)))
+        tuple(PoseSummary(p.order, p.pose, p.visits, p.finished) for p in store.practice_poses(action)), found.query)
 
 
 def rebuild_classifier(store: LearnerStore, action: str) -> Classifier:

@@ -64,9 +64,13 @@ class Lighting:
 # A ceiling lamp, slightly off the vertical so walls facing different ways differ in shade.
 LIGHTS_ON = Lighting(direction=(0.25, 0.15, 1.0), color=(1.0, 1.0, 1.0),
                      ambient=0.6, diffuse=0.45, specular=0.1)
-# Dim, bluish daylight from the windows of a room whose lamp is off.
+# Dim, bluish daylight from the windows of a room whose ceiling light is off.
 LIGHTS_OFF = Lighting(direction=(-0.6, 0.3, 0.5), color=(0.85, 0.9, 1.0),
                       ambient=0.2, diffuse=0.12, specular=0.0)
+# What a lamp that is on (a floor or counter lamp, a switch's `lamp`) adds to its room's light:
+# in the head camera's image at the living room rocker, about half the ceiling light's change
+# (0.13 of full scale in mean intensity, against 0.27).
+LAMP_AMBIENT, LAMP_DIFFUSE = 0.13, 0.1
 
 
 @dataclass(frozen=True)
@@ -174,9 +178,13 @@ NO_CAMERA_ERRORS = CameraErrors()
 
 def lighting_at(home: "Home", xyz: tuple[float, float, float] | np.ndarray,
                 variation: LightingVariation = NO_VARIATION) -> Lighting:
-    """The light a camera at `xyz` sees: its room's lamp on or off (outside every room: on)."""
+    """The light a camera at `xyz` sees: its room's ceiling light on or off (outside every room:
+    on), brightened by each of the room's lamps that is on."""
     room = home.room_at(float(xyz[0]), float(xyz[1]))
     base = LIGHTS_ON if room is None or room.light_on else LIGHTS_OFF
+    lamps = sum(room.lamps.values()) if room is not None else 0
+    if lamps:
+        base = replace(base, ambient=base.ambient + lamps * LAMP_AMBIENT, diffuse=base.diffuse + lamps * LAMP_DIFFUSE)
     return variation.apply(base)
 
 

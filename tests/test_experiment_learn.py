@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from executive.behavior import load_behavior
@@ -88,3 +89,27 @@ def test_going_on_needs_the_same_seed_and_budget_and_unknown_pairs_are_named(tmp
     Experiment(Settings(["living_light", "kitchen_light"], seed=1, budget=40), out)     # more pairs: fine
     with pytest.raises(UserError, match="no pair hall_light; known: living_light, kitchen_light"):
         Experiment(Settings(["hall_light"]), tmp_path / "other")
+
+
+def test_rough_points_lie_on_the_surface_seeded_and_as_far_off_as_asked(tmp_path: Path):
+    act = PAIRS["living_light"].first
+    points = [Experiment(Settings(["living_light"], seed=s, seed_error_cm=2.0), tmp_path / str(s))._rough_point(act)
+              for s in range(200)]
+    assert all(p[0] == 0.0 for p in points)                                  # on the plate
+    spread = np.std(np.array(points)[:, 1:], axis=0)
+    assert np.all((spread > 1.6) & (spread < 2.4)), spread
+    again = Experiment(Settings(["living_light"], seed=3, seed_error_cm=2.0), tmp_path / "again")._rough_point(act)
+    assert again == points[3]
+    assert Experiment(Settings(["living_light"], seed_error_cm=0.0), tmp_path / "exact")._rough_point(act) == [0, 0, 0]
+
+
+def test_every_pair_names_shipped_behaviors_whose_learning_nodes_are_its_actions():
+    for pair in PAIRS.values():
+        for act in pair.acts:
+            nodes = [state for _, state in load_behavior(Path(act.behavior)).walk() if state.block.name == "learning"]
+            assert [n.params["action"] for n in nodes] == [act.action], act.behavior
+            assert nodes[0].params["complement"] == pair.complement(act).action, act.behavior
+    on, off = PAIRS["living_rocker"].acts
+    lights = {"living_room": True, "living_room/floor_lamp": True}
+    assert on.effect.holds(lights, {}) and not off.effect.holds(lights, {})
+    assert on.effect.describe() == "the floor lamp of the living room on"

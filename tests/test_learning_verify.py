@@ -76,6 +76,25 @@ def test_the_light_switch_verdict_follows_the_room_light(at_the_switch):
     assert not toggle(before, after, {"min_change": 0.5}).success    # a threshold above the change
 
 
+def test_the_rocker_verdict_sees_the_lamp_its_rocker_switches():
+    """The living room rocker switches the floor lamp, not the ceiling light: what the head camera
+    sees must still change enough for the rocker's threshold."""
+    sim = SimBridge(None, seed=3, start_pose="living_rocker")
+    try:
+        run_for(sim, 0.5)
+        pose = sim.base.true_pose()
+        room = sim.home.room_at(pose.x, pose.y)
+        assert room is not None and room.light_on and room.lamps == {"floor_lamp": False}
+        before = Snapshot(rgb=head_image(sim))
+        room.lamps["floor_lamp"] = True
+        after = Snapshot(rgb=head_image(sim))
+    finally:
+        sim.close()
+    verdict = verifier("rocker_switch")(before, after)
+    assert verdict.success and "brighter" in verdict.text, verdict
+    assert 0.025 < verdict.reading < 0.2, verdict
+
+
 def test_drawer_verdicts_rest_on_the_gripper_and_the_hand():
     sim = SimBridge(None, seed=1, start_pose="person", start_holding="right:pill_box")
     try:

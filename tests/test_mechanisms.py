@@ -151,6 +151,9 @@ def test_drawer_stays_under_5n_and_slides_to_its_limit_under_15n(world: World, d
 def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> None:
     switch = world.home.mechanisms[name]
     room = world.home.room(switch.controls) if switch.controls else None
+    lamp = switch.params.lamp                  # a rocker may switch a lamp of its room, not the ceiling light
+    light = f"{room.name}/{lamp}" if lamp else room.name if room else None
+    ceiling = room.light_on if room else None
     start = world.state(name)
     toward, back = ("off", "on") if start["on"] else ("on", "off")
     newtons = 2.0 * switch.detent_torque_nm / switch.press_arm_m
@@ -160,7 +163,7 @@ def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> N
                       until=lambda: abs(switch.angle()) < 0.5 * switch.throw_rad)
     world.step(0.5)
     assert switch.angle() == pytest.approx(math.copysign(switch.throw_rad, start["angle_rad"]), abs=0.01)
-    assert room is None or room.light_on == start["on"]
+    assert light is None or world.home.ground_truth()["lights"][light] == start["on"]
 
     # Past the centre it snaps to the other stop and stays there when released.
     for way, on in ((toward, not start["on"]), (back, start["on"])):
@@ -168,10 +171,11 @@ def test_switch_is_bistable_and_switches_its_light(world: World, name: str) -> N
         assert world.step(0.5, switch_press(switch, way, newtons), until=lambda: sign * switch.angle() > 0.02)
         world.step(1.0)
         assert world.state(name) == {"on": on, "angle_rad": pytest.approx(sign * switch.throw_rad, abs=0.01),
-                                     **({"controls": room.name} if room else {})}
-        if room is not None:
-            assert room.light_on == on
-            assert world.home.ground_truth()["lights"][room.name] == on
+                                     **({"controls": room.name} if room else {}), **({"lamp": lamp} if lamp else {})}
+        if light is not None:
+            assert world.home.ground_truth()["lights"][light] == on
+        if lamp:
+            assert room.light_on == ceiling                 # the ceiling light is the other switch's
 
 
 def test_switch_holds_against_a_push_below_its_detent(world: World) -> None:
@@ -265,9 +269,10 @@ def test_default_home_builds_and_every_mechanism_reports_its_state(default_home:
     assert truth["fridge"] == {"door_angle_rad": 0.0, "latched": True}
     assert truth["closet_door"] == {"angle_rad": 0.0, "locked": True}
     assert truth["closet_button"] == {"pressed": False}
-    for name in SWITCHES:         # a switch wired to a room's light says which room
-        assert set(truth[name]) == {"on", "angle_rad"} | ({"controls"} if name != "living_rocker" else set())
-    assert truth["closet_rocker"]["controls"] == "closet"
+    for name in SWITCHES:         # a switch wired to a room's light says which room, and which lamp
+        assert set(truth[name]) == {"on", "angle_rad", "controls"} | ({"lamp"} if "rocker" in name else set())
+    assert (truth["closet_rocker"]["controls"], truth["closet_rocker"]["lamp"]) == ("kitchen", "counter_lamp")
+    assert truth["lights"]["living_room/floor_lamp"] is False and truth["lights"]["kitchen/counter_lamp"] is False
     assert truth["lights"]["living_room"] == truth["living_light"]["on"]
     assert set(truth["pill_box"]) == {"xyz"} and "pill_box" in default_home.graspable.values()
     json.dumps(truth)                                  # plain values, ready for a ground-truth channel

@@ -193,6 +193,7 @@ def test_wave_hello_waves_the_right_arm_and_tucks_it_back():
     assert_waved(joints)
 
 
+@pytest.mark.long      # every manipulation behavior below situates first; this measures the stub alone
 def test_situate_stands_the_robot_before_the_task_frame():
     """The stub alone, on the drawers: the base ends 62 cm out from the handle, 18 cm to its
     left (the right shoulder before it), facing it; the right arm out, the head on the handle."""
@@ -220,12 +221,12 @@ def assert_light_toggled(truth: Truth, switch: str, output: str = "") -> bool:
 
 
 def assert_rocker_on(truth: Truth, rocker: str) -> bool:
-    """The rocker ends on, and so does the light it controls (if any); returns whether it was
-    on before (the closet's is: pressing its top half must leave it on)."""
+    """The rocker ends on, and so does the lamp it controls; returns whether it was on before
+    (after another run it may be: pressing its top half must leave it on)."""
     states = truth.series(rocker)
     assert states[-1]["on"] is True, (states[0], states[-1])
-    if "controls" in states[-1]:
-        assert json.loads(truth.last.lights_json)[states[-1]["controls"]] is True, truth.last.lights_json
+    lamp = f"{states[-1]['controls']}/{states[-1]['lamp']}"
+    assert json.loads(truth.last.lights_json)[lamp] is True, truth.last.lights_json
     return states[0]["on"]
 
 

@@ -165,8 +165,10 @@ class SwitchParams(StrictModel):
     """What every bistable switch takes; each kind adds its `style`."""
 
     controls: str | None = Field(None, description="the name of the room whose light the switch follows")
+    lamp: str | None = Field(None, description="a lamp of that room (e.g. floor_lamp) that the switch turns on and "
+                                               "off instead of the ceiling light; it adds light to the room")
     actuation_force_n: Positive = Field(3.0, description="the force in N it takes at the press point")
-    on: bool = Field(False, description="its state at the start when it controls no room (true or false)")
+    on: bool = Field(False, description="its state at the start when it controls no room, or a lamp (true or false)")
 
     @field_validator("controls")
     @classmethod
@@ -176,6 +178,13 @@ class SwitchParams(StrictModel):
             raise ValueError(f"the home has no room '{room}'; name one of its rooms: "
                              f"{', '.join(dict.fromkeys(rooms)) or 'it has none'}")
         return room
+
+    @field_validator("lamp")
+    @classmethod
+    def _lamp(cls, lamp: str | None, info: ValidationInfo) -> str | None:
+        if lamp is not None and info.data.get("controls") is None:
+            raise ValueError("a lamp belongs to a room: give `controls: ROOM` as well")
+        return lamp
 
 
 class BistableSwitch(Mechanism):
@@ -210,7 +219,7 @@ class BistableSwitch(Mechanism):
         p.changeDynamics(self.body, self.JOINT, localInertiaDiagonal=[SWITCH_INERTIA_KGM2] * 3,
                          jointDamping=SWITCH_DAMPING_NMS, physicsClientId=c)
         set_limits(c, self.body, self.JOINT, -self.throw_rad, self.throw_rad)
-        on = self.ctx.home.room(self.controls).light_on if self.controls else self.params.on
+        on = self._light() if self.controls else self.params.on
         p.resetJointState(self.body, self.JOINT, self.throw_rad if on else -self.throw_rad,
                           physicsClientId=c)
         self._side = 0
@@ -225,7 +234,18 @@ class BistableSwitch(Mechanism):
                                 targetPosition=side * self.throw_rad, force=self.detent_torque_nm,
                                 physicsClientId=self.ctx.client)
         if self.controls:
-            self.ctx.home.room(self.controls).light_on = side > 0
+            self._light(side > 0)
+
+    def _light(self, on: bool | None = None) -> bool:
+        """The controlled light's state (the room's ceiling light, or its lamp), set when `on` is given."""
+        room = self.ctx.home.room(self.controls)
+        lamp = self.params.lamp
+        if lamp is not None:
+            room.lamps[lamp] = room.lamps.get(lamp, self.params.on) if on is None else on
+            return room.lamps[lamp]
+        if on is not None:
+            room.light_on = on
+        return room.light_on
 
     def angle(self) -> float:
         return joint_position(self.ctx.client, self.body, self.JOINT)
@@ -235,4 +255,6 @@ class BistableSwitch(Mechanism):
         state: dict[str, Any] = {"on": angle > 0, "angle_rad": angle}
         if self.controls:
             state["controls"] = self.controls
+        if self.params.lamp:
+            state["lamp"] = self.params.lamp
         return state

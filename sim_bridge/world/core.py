@@ -6,7 +6,7 @@ import importlib
 import math
 import pkgutil
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -47,7 +47,8 @@ class Pose:
 class Room:
     name: str
     bounds: tuple[float, float, float, float]  # x_min, y_min, x_max, y_max
-    light_on: bool = True  # the state at start; switches change it
+    light_on: bool = True  # the ceiling light's state at start; switches change it
+    lamps: dict[str, bool] = field(default_factory=dict)   # its other lamps (a switch's `lamp`), on or off
 
     def contains(self, x: float, y: float) -> bool:
         x0, y0, x1, y1 = self.bounds
@@ -186,7 +187,9 @@ class Home:
     def ground_truth(self) -> dict[str, dict[str, Any]]:
         """Every mechanism's state and every room's light, for evaluation and tests only."""
         truth = {name: mech.state() for name, mech in self.mechanisms.items()}
-        truth["lights"] = {room.name: room.light_on for room in self.rooms}
+        # A room's ceiling light under the room's name; its lamps as "room/lamp".
+        truth["lights"] = {room.name: room.light_on for room in self.rooms} | {
+            f"{room.name}/{lamp}": on for room in self.rooms for lamp, on in room.lamps.items()}
         return truth
 
 

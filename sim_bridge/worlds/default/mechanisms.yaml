@@ -43,7 +43,7 @@ mechanisms:
   - name: living_rocker              # wall x = 5, north of the kitchen doorway, facing -x; robot at (4.35, 2.9)
     kind: rocker_switch
     pose: {xyz: [4.95, 2.9, 1.15], rpy_deg: [0, 0, 180]}
-    params: {style: decora, "on": false}
+    params: {style: decora, controls: living_room, lamp: floor_lamp}     # the floor lamp, off at the start
     attached:
       - {kind: aruco_tag, pose: {xyz: [0.002, -0.13, 0.10], rpy_deg: [90, 0, 90]}, params: {id: 4, size_m: 0.10}}
 
@@ -98,9 +98,9 @@ mechanisms:
     attached:
       - {kind: aruco_tag, pose: {xyz: [0.002, 0.15, 0.15], rpy_deg: [90, 0, 90]}, params: {id: 8, size_m: 0.10}}
 
-  - name: closet_rocker              # wall y = 4 west of the door, facing -y: the closet's light; robot at (6.45, 3.35)
+  - name: closet_rocker              # wall y = 4 west of the closet door, facing -y: the kitchen's counter lamp; robot at (6.45, 3.35)
     kind: rocker_switch
     pose: {xyz: [6.45, 3.95, 1.15], rpy_deg: [0, 0, -90]}
-    params: {style: mini, controls: closet}
+    params: {style: mini, controls: kitchen, lamp: counter_lamp}
     attached:
       - {kind: aruco_tag, pose: {xyz: [0.002, -0.13, 0.10], rpy_deg: [90, 0, 90]}, params: {id: 5, size_m: 0.10}}

@@ -25,6 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn.add_argument("--seed", type=int, default=0, help="start poses and the LCM port (default 0)")
     learn.add_argument("--seed-error", type=float, default=2.0, metavar="CM",
                        help="the user's rough point: σ per axis on the surface, from the deployment's (default 2)")
+    learn.add_argument("--rtf", default="max", help="the simulator's real-time factor (default max)")
     learn.add_argument("--no-random-baseline", action="store_true",
                        help="skip the random-sampling twins (halves the training time)")
     learn.add_argument("-o", "--output", type=Path, required=True, metavar="FOLDER",
@@ -41,7 +42,7 @@ def run_learn(args: argparse.Namespace) -> int:
         raise UserError("--pairs: name at least one pair")
     settings = Settings(pairs, args.trials, args.budget, args.seed,
                         tuple(a for a in ARMS if a != "random" or not args.no_random_baseline),
-                        random_baseline=not args.no_random_baseline, seed_error_cm=args.seed_error)
+                        random_baseline=not args.no_random_baseline, seed_error_cm=args.seed_error, rtf=args.rtf)
     experiment = Experiment(settings, args.output, say=lambda text: print(text, file=sys.stderr, flush=True))
     store = experiment.home / "learning"
     state = experiment.run(on_step=lambda state: write_report(state, args.output, store))

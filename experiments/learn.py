@@ -53,6 +53,7 @@ ARMS = ("learned", "random", "no_learning")
 START_SPREAD_M, START_SPREAD_DEG = 0.4, 15.0     # start poses: the tag stays in the head camera's view
 RESETS = 3                   # complement runs to undo an effect before a trial gives up
 DRIVES = 2                   # navigate goals to a start pose before the trial is not run
+PRACTICES = 3                # practice commands that end in an error before an action's training is given up
 PER_LABEL_S = 240.0          # a practice command's timeout: this per label, and ...
 COMMAND_S = 900.0            # ... any other command's
 TRUTH_WAIT_S = 5.0
@@ -67,6 +68,7 @@ class Settings:
     arms: tuple[str, ...] = ARMS
     random_baseline: bool = True
     seed_error_cm: float = 2.0   # the user's rough point: this far off the deployment's (σ per axis, on the surface)
+    rtf: str = "max"             # the simulator's real-time factor
 
 
 @dataclass
@@ -149,7 +151,7 @@ class Experiment:
         rng = np.random.default_rng(settings.seed)
         self.url = f"udpm://239.255.76.67:{int(rng.integers(20000, 60000))}?ttl=0"
         # The random twins' behaviors live in the work folder: the executive must be allowed to run them.
-        self.launch_env = {"ROSCO_HOME": str(self.home), "ROSCO_RTF": "max",
+        self.launch_env = {"ROSCO_HOME": str(self.home), "ROSCO_RTF": settings.rtf,
                            "ROSCO_BEHAVIOR_PATH": str(self.work / "behaviors"),
                            "ROSCO_START_POSE": self.pairs[0].first.deployment}
         self.env = {**os.environ, "LCM_DEFAULT_URL": self.url, **self.launch_env}
@@ -196,11 +198,11 @@ class Experiment:
                 key = f"init:{action}"
                 if key in self.state.steps or (query == "random" and not self.settings.random_baseline):
                     continue
-                behavior = REPO / act.behavior if query == "active" else self._twin_behavior(act, pair)
+                behavior = REPO / act.behavior if query == "active" else self.twin_behavior(act)
                 if self._known(action):       # made before an interruption, not yet recorded
                     self._step_done(key, {"behavior": str(behavior), "query": query})
                     continue
-                point = self._rough_point(act)
+                point = self.rough_point(act)
                 done = self._rosco("learn", "init", str(behavior), "--deployment", act.deployment,
                                    "--query", query, "--seed=" + ",".join(f"{v:.2f}" for v in point))
                 if done.returncode:
@@ -208,7 +210,7 @@ class Experiment:
                 self.say(done.stdout.strip())
                 self._step_done(key, {"behavior": str(behavior), "query": query, "seed_point_cm": point})
 
-    def _twin_behavior(self, act: Act, pair: Pair) -> Path:
+    def twin_behavior(self, act: Act) -> Path:
         """The behavior with its learning node renamed to the twin action (same complement), and its
         sub-machine files made absolute: it lives in the work folder."""
         source = REPO / act.behavior
@@ -227,28 +229,32 @@ class Experiment:
         key = f"train:{action}"
         if key in self.state.steps:
             return
-        with self._store() as store:
-            before = store.label_count(action)
-        budget = (labels if labels is not None else self.settings.budget) - before
+        limit = labels if labels is not None else self.settings.budget
         started = time.monotonic()
-        if budget > 0:
+        errors: list[str] = []
+        for _ in range(PRACTICES):        # practice goes on from the store after an error
+            with self._store() as store:
+                budget = limit - store.label_count(action)
+                if budget <= 0 or store.stopped(action):
+                    break
             self.say(f"practising {action} ({budget} labels at most) ...")
             done = self._rosco("learn", "practice", action, "--labels", str(budget),
-                               timeout=PER_LABEL_S * budget + COMMAND_S)
-            text = (done.stdout.strip().splitlines() or [done.stderr.strip()[-500:]])[-1]
-            if done.returncode:
-                raise RuntimeError(f"practice of {action}: {done.stdout[-1500:]}{done.stderr[-1500:]}")
+                               timeout=PER_LABEL_S * budget + COMMAND_S, check=False)
+            text = ((done.stdout + done.stderr).strip().splitlines() or [""])[-1]
             self.say(text)
+            if done.returncode == 0:
+                break
+            errors.append(text[-600:])
         with self._store() as store:
             stopped = store.stopped(action)
             labels_now = store.labels(action)
-        limit = labels if labels is not None else self.settings.budget
         reason = (stopped.stop_reason if stopped else f"the budget: {limit} labels" if len(labels_now) >= limit
+                  else f"practice failed {len(errors)} times (last: {errors[-1]})" if errors
                   else "practice ended before its stop rule or budget")
         record = {"labels_at_stop": len(labels_now), "positives": sum(l.label == 1 for l in labels_now),
                   "negatives": sum(l.label == -1 for l in labels_now), "stop_reason": reason,
                   "converged": bool(stopped and stopped.stop_reason.startswith("converged")),
-                  "wall_s": round(time.monotonic() - started, 1), "budget": limit}
+                  "wall_s": round(time.monotonic() - started, 1), "budget": limit, "practice_errors": errors}
         self._step_done(key, record)
 
     def _trial(self, pair: Pair, act: Act, arm: str, n: int) -> None:
@@ -293,7 +299,7 @@ class Experiment:
         return None if not self.truth.holds(act) else (
             f"not run: {act.effect.describe()} already, and {other.action} could not undo it in {RESETS} runs")
 
-    def _rough_point(self, act: Act) -> list[float]:
+    def rough_point(self, act: Act) -> list[float]:
         """The user's rough point in the task frame (cm): on the surface (x 0), off in y and z by
         seed_error_cm (σ); the same for an action and its twin."""
         rng = np.random.default_rng([self.settings.seed, zlib.crc32(act.action.encode()), 1])

@@ -203,7 +203,9 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         "# Learning where behaviors succeed: thesis tables 9 and 10 in simulation",
         "",
         f"Made by `rosco experiment learn --pairs {','.join(s['pairs'])} --trials {s['trials']} --budget {s['budget']} "
-        f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g}` (seed {s['seed']}). The simulator ran "
+        f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g} --rtf {s.get('rtf', 'max')}` (seed "
+        f"{s['seed']}; started again with the same seed and budget after an interruption, a run goes on where it "
+        "stopped). The simulator ran "
         "with its default camera errors and base odometry noise; success is the simulator's ground truth. See "
         "docs/learning.md for what each step does.",
         "",

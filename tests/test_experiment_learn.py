@@ -24,7 +24,7 @@ def trial(action: str, arm: str, n: int, tries: int, success: bool, **extra) -> 
 def test_the_random_twin_is_the_same_behavior_with_its_learning_node_renamed(tmp_path: Path):
     pair = PAIRS["living_light"]
     experiment = Experiment(Settings(["living_light"]), tmp_path / "report")
-    path = experiment._twin_behavior(pair.first, pair)
+    path = experiment.twin_behavior(pair.first)
     twin = load_behavior(path)              # it validates, and its sub-machine file is found from the work folder
     original = load_behavior(Path("behaviors/learning/living_light_off.yaml"))
     nodes, originals = dict(twin.walk()), dict(original.walk())
@@ -93,14 +93,14 @@ def test_going_on_needs_the_same_seed_and_budget_and_unknown_pairs_are_named(tmp
 
 def test_rough_points_lie_on_the_surface_seeded_and_as_far_off_as_asked(tmp_path: Path):
     act = PAIRS["living_light"].first
-    points = [Experiment(Settings(["living_light"], seed=s, seed_error_cm=2.0), tmp_path / str(s))._rough_point(act)
+    points = [Experiment(Settings(["living_light"], seed=s, seed_error_cm=2.0), tmp_path / str(s)).rough_point(act)
               for s in range(200)]
     assert all(p[0] == 0.0 for p in points)                                  # on the plate
     spread = np.std(np.array(points)[:, 1:], axis=0)
     assert np.all((spread > 1.6) & (spread < 2.4)), spread
-    again = Experiment(Settings(["living_light"], seed=3, seed_error_cm=2.0), tmp_path / "again")._rough_point(act)
+    again = Experiment(Settings(["living_light"], seed=3, seed_error_cm=2.0), tmp_path / "again").rough_point(act)
     assert again == points[3]
-    assert Experiment(Settings(["living_light"], seed_error_cm=0.0), tmp_path / "exact")._rough_point(act) == [0, 0, 0]
+    assert Experiment(Settings(["living_light"], seed_error_cm=0.0), tmp_path / "exact").rough_point(act) == [0, 0, 0]
 
 
 def test_every_pair_names_shipped_behaviors_whose_learning_nodes_are_its_actions():

@@ -53,7 +53,7 @@ deployments:
     tag: 4
     offset: {xyz: [0.13, -0.1, -0.002], rpy_deg: [-90, -90, 0]}
     tag_pose: {xyz: [4.946, 3.029, 1.25], rpy_deg: [90, 0, -90]}
-    note: "decora rocker: centre of the plate on the wall"
+    note: "decora rocker (the living room's floor lamp): centre of the plate on the wall"
   - name: living_table
     behavior: behaviors/pick_up_pill_box.yaml
     tag: 9
@@ -95,7 +95,7 @@ deployments:
     tag: 5
     offset: {xyz: [0.13, -0.1, -0.002], rpy_deg: [-90, -90, 0]}
     tag_pose: {xyz: [6.321, 3.946, 1.25], rpy_deg: [90, -0.1, 0]}
-    note: "mini rocker (closet light): centre of the plate on the wall"
+    note: "mini rocker (the kitchen's counter lamp): centre of the plate on the wall"
   - name: person
     behavior: behaviors/handoff.yaml
     tag: 20

@@ -51,13 +51,20 @@ class Services:
         seen now or at its last known pose. Perception does not look unless asked."""
         frame = f"tag_{tag_id}"
         known = frame in self.frames.frames()
-        goal = detect_tags_goal_t()
-        goal.ids, goal.n, goal.timeout_s = [tag_id], 1, 0.0 if known else search_s
-        handle, _ = self.call(DETECT_TAGS, goal, cancelled, timeout=goal.timeout_s + 15.0)
-        seen = handle.result is not None and not handle.result.n_missing
+        seen = self._detect(tag_id, 0.0 if known else search_s, cancelled)
         if seen and not known:     # the frame went out on tf just before the result
             self.clock.wait_until(lambda: frame in self.frames.frames(), TAG_FRAME_WAIT_S, stop=cancelled)
         return frame in self.frames.frames()
+
+    def refresh_tag(self, tag_id: int, cancelled: threading.Event) -> bool:
+        """One look for the tag from here: True when it was seen now (its pose re-estimated)."""
+        return self._detect(tag_id, 0.0, cancelled)
+
+    def _detect(self, tag_id: int, timeout_s: float, cancelled: threading.Event) -> bool:
+        goal = detect_tags_goal_t()
+        goal.ids, goal.n, goal.timeout_s = [tag_id], 1, timeout_s
+        handle, _ = self.call(DETECT_TAGS, goal, cancelled, timeout=timeout_s + 15.0)
+        return handle.result is not None and not handle.result.n_missing
 
     def set_frame(self, name: str, parent: str, transform: Transform) -> None:
         """A named frame (frozen, origin, tag, face, task): kept at its last pose, shared on tf."""

@@ -65,6 +65,14 @@ def summarize(state: State) -> dict[str, Any]:
                 },
                 "arms": by_arm,
             }
+    walls = {}
+    for name in settings["pairs"]:
+        acts = [act.action for act in PAIRS[name].acts]
+        steps = [state.steps.get(f"train:{a}", {}).get("wall_s") or 0.0 for a in acts]
+        twins = [state.steps.get(f"train:{twin_name(a)}", {}).get("wall_s") or 0.0 for a in acts]
+        trials = [t.get("wall_s", 0.0) for t in state.trials if t["action"] in acts]
+        walls[name] = {"training_s": round(sum(steps), 1), "random_twins_s": round(sum(twins), 1),
+                       "trials_s": round(sum(trials), 1)}
     examples = [a["examples"] for a in actions.values() if a["examples"] is not None]
     run = [t for t in state.trials if t["arm"] == "learned"]
     overall = arm_figures(run)
@@ -75,7 +83,7 @@ def summarize(state: State) -> dict[str, Any]:
             "baseline_first_try_success": arm_figures([t for t in state.trials if t["arm"] == "no_learning"])
             .get("first_try"),
             "random_first_try_success": arm_figures([t for t in state.trials if t["arm"] == "random"]).get("first_try"),
-            "actions": actions}
+            "wall_time": walls, "actions": actions}
 
 
 def write_report(state: State, out: Path, store_root: Path) -> dict[str, Any]:
@@ -204,8 +212,7 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         "",
         f"Made by `rosco experiment learn --pairs {','.join(s['pairs'])} --trials {s['trials']} --budget {s['budget']} "
         f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g} --rtf {s.get('rtf', 'max')}` (seed "
-        f"{s['seed']}; started again with the same seed and budget after an interruption, a run goes on where it "
-        "stopped). The simulator ran "
+        f"{s['seed']}; the same command goes on after an interruption). The simulator ran "
         "with its default camera errors and base odometry noise; success is the simulator's ground truth. See "
         "docs/learning.md for what each step does.",
         "",
@@ -247,6 +254,10 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
               f"| ≥ 95 % [88.3 %] |",
               f"| success within 2 tries | {_fraction(summary['within_2_tries'])} | | | 100 % [97.5 %] |",
               f"| median examples to converge | {_num(summary['median_examples'])} | | | ≤ 60 [77] |", "",
+              "Wall time per pair, on 2 cores: "
+              + "; ".join(f"{name}: training {w['training_s'] / 60:.1f} min, random twins {w['random_twins_s'] / 60:.1f} "
+                          f"min, trials {w['trials_s'] / 60:.1f} min" for name, w in summary["wall_time"].items())
+              + " (target: ≤ 20 min per pair's training).", "",
               "Files: summary.json, trials.csv (every trial), training.csv, labels.csv (every label), "
               "learning_curves.png, examples.png, tries.png, overlays/ (the predicted success region).", ""]
     return "\n".join(lines)

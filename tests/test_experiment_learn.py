@@ -72,6 +72,7 @@ def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_pat
     assert (off["examples"], off["first_try"], off["within_2"]) == (21, 0.5, 1.0)
     assert off["baselines"]["random"]["first_try"] == 0.5 and off["baselines"]["no_learning"]["first_try"] == 0.0
     assert summary["first_try_success"] == 0.5 and summary["baseline_first_try_success"] == 0.0
+    assert summary["wall_time"]["living_light"] == {"training_s": 300.0, "random_twins_s": 0.0, "trials_s": 0.0}
     assert json.loads((tmp_path / "report" / "summary.json").read_text()) == summary
     readme = (tmp_path / "report" / "README.md").read_text()
     assert "| Living room switch off (`living_light_off`) | 8 | 13 | 21 | converged: ... | 5 / 16 |" in readme

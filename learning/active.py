@@ -22,8 +22,10 @@ no threads, no files.
   gamma stays the original's 0.5; `tune` finds both for real features.
 - Stop: the original's margin rule was switched off, so training never stopped by itself.
   `StopRule` stops after K consecutive scans with no candidate inside that margin, when the
-  seed phase is spent, or at the label budget, and says which. Below `min_labels` the margin
-  is not believed: in a 2026-12-20 run, living_light_on had no candidate inside its margin on 4
+  seed phase is spent, or at the label budget, and says which. Below `min_labels`, or while
+  the classifier predicts no success on the scan, the margin is not believed (in a run on
+  2026-12-20, living_light_off "converged" after 20 labels, 3 of them successes, with no
+  candidate of its scan predicted to succeed). Below `min_labels`: in a 2026-12-20 run, living_light_on had no candidate inside its margin on 4
   scans running after 4 labels (2 of each, all support vectors), and "converged" there.
 - Execution: the kernel-density mode of the positive-predicted candidates' 3D positions (the
   original used image coordinates); a failure there is excluded from the next pick.
@@ -207,12 +209,17 @@ def next_query(classifier: Classifier, features: np.ndarray, positions: np.ndarr
         return Query(int(np.argmin(np.where(eligible, from_seed, np.inf))), SEED, **counts)
     if not eligible.any():
         return Query(None, NONE_ELIGIBLE, **counts)
-    distance = np.where(eligible, np.abs(classifier.decision(features)), np.inf)
+    decision = classifier.decision(features)
+    distance = np.where(eligible, np.abs(decision), np.inf)
     in_margin = int(np.count_nonzero(distance < classifier.margin))
     if rng is not None:
         return Query(int(rng.choice(np.flatnonzero(eligible))), RANDOM, in_margin, **counts)
-    if not in_margin and classifier.successes + classifier.failures < params.min_labels:
-        return Query(int(np.argmin(distance)), BOUNDARY, 0, **counts)   # too few labels to believe the margin
+    # An empty margin is believed only from min_labels labels on, and only from a classifier
+    # that predicts success somewhere on the scan: one that predicts none has learned nothing
+    # of the device yet (far from every label f is its intercept, and |b| can exceed the margin).
+    if not in_margin and (classifier.successes + classifier.failures < params.min_labels
+                          or not np.any(decision[eligible] > 0)):
+        return Query(int(np.argmin(distance)), BOUNDARY, 0, **counts)
     if not in_margin:
         return Query(None, CONVERGED, 0, **counts)
     return Query(int(np.argmin(distance)), BOUNDARY, in_margin, **counts)

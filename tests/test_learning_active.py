@@ -229,3 +229,17 @@ def test_with_few_labels_an_empty_margin_is_not_believed_the_nearest_to_the_boun
     believed = next_query(classifier, features[few], positions, SEED_POINT, np.empty((0, 3)),
                           params=ActiveParams(min_labels=4))
     assert believed.reason == CONVERGED
+
+
+def test_an_empty_margin_of_a_classifier_that_predicts_no_success_is_not_believed() -> None:
+    """Regression: living_light_off "converged" at 20 labels, 3 successes, none predicted on its scan."""
+    features, labels, _ = separable_classifier()
+    classifier = train(features, labels)
+    failures_only = features[labels == -1]            # a scan whose candidates all look like failures
+    positions = np.zeros((len(failures_only), 3))
+    positions[:, 1] = np.linspace(-0.2, 0.2, len(failures_only))
+    params = ActiveParams(min_labels=1)
+    assert not np.any(classifier.decision(failures_only) > 0)
+    query = next_query(classifier, failures_only, positions, SEED_POINT, np.empty((0, 3)), params=params)
+    assert (query.reason, query.in_margin) == (BOUNDARY, 0)        # the margin is empty, and not believed
+    assert query.index == int(np.argmin(np.abs(classifier.decision(failures_only))))

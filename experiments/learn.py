@@ -166,10 +166,10 @@ class Experiment:
             for pair in self.pairs:
                 self._init(pair)
                 for act in pair.acts:
-                    self._train(act.action, act)
+                    self._train(act.action, act, pair)
                 if self.settings.random_baseline:
                     for act in pair.acts:
-                        self._train(twin_name(act.action), act, labels=self._examples(act.action))
+                        self._train(twin_name(act.action), act, pair, labels=self._examples(act.action))
                 for act in pair.acts:
                     for n in range(1, self.settings.trials + 1):
                         for arm in self.settings.arms:
@@ -225,7 +225,7 @@ class Experiment:
     def _examples(self, action: str) -> int:
         return int(self.state.steps[f"train:{action}"]["labels_at_stop"])
 
-    def _train(self, action: str, act: Act, labels: int | None = None) -> None:
+    def _train(self, action: str, act: Act, pair: Pair, labels: int | None = None) -> None:
         key = f"train:{action}"
         if key in self.state.steps:
             return
@@ -237,6 +237,12 @@ class Experiment:
                 budget = limit - store.label_count(action)
                 if budget <= 0 or store.stopped(action):
                     break
+            # The device as the action expects it: a try on a light already off would be labelled a
+            # failure wherever it acted (a run of 2026-12-20 practised switching on a light left on).
+            unready = self._reset(pair, act)
+            if unready is not None:
+                errors.append(unready)
+                break
             self.say(f"practising {action} ({budget} labels at most) ...")
             done = self._rosco("learn", "practice", action, "--labels", str(budget),
                                timeout=PER_LABEL_S * budget + COMMAND_S, check=False)

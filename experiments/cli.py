@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
+from typing import Any
 
 from rosco.errors import UserError
 
@@ -33,6 +35,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn.set_defaults(func=run_learn)
 
 
+def stop_on_signals() -> None:
+    """SIGTERM, and SIGINT even where a shell started us in the background with it ignored, end
+    the experiment as Ctrl-C does: its launched set is stopped on the way out, its state kept.
+    (On 2026-12-20 a SIGTERMed experiment left its set running.)"""
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+
+
 def run_learn(args: argparse.Namespace) -> int:
     from experiments.learn import ARMS, Experiment, Settings
     from experiments.learn_report import write_report
@@ -44,6 +56,7 @@ def run_learn(args: argparse.Namespace) -> int:
                         tuple(a for a in ARMS if a != "random" or not args.no_random_baseline),
                         random_baseline=not args.no_random_baseline, seed_error_cm=args.seed_error, rtf=args.rtf)
     experiment = Experiment(settings, args.output, say=lambda text: print(text, file=sys.stderr, flush=True))
+    stop_on_signals()
     store = experiment.home / "learning"
     state = experiment.run(on_step=lambda state: write_report(state, args.output, store))
     summary = write_report(state, args.output, store)

@@ -3,12 +3,14 @@ truth effects, the figures and the report (the experiment itself is a command wi
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from executive.behavior import load_behavior
+from experiments.cli import stop_on_signals
 from experiments.learn import Experiment, Settings, State, twin_name
 from experiments.learn_report import arm_figures, summarize, write_report
 from experiments.pairs import PAIRS
@@ -114,3 +116,17 @@ def test_every_pair_names_shipped_behaviors_whose_learning_nodes_are_its_actions
     lights = {"living_room": True, "living_room/floor_lamp": True}
     assert on.effect.holds(lights, {}) and not off.effect.holds(lights, {})
     assert on.effect.describe() == "the floor lamp of the living room on"
+
+
+def test_a_terminated_experiment_unwinds_as_ctrl_c_does_so_its_set_is_stopped():
+    """Regression: SIGTERM (or SIGINT to a job a shell started in the background) left the set running."""
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)                 # as a background job inherits it
+    try:
+        stop_on_signals()
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            with pytest.raises(KeyboardInterrupt):
+                signal.raise_signal(sig)
+    finally:
+        signal.signal(signal.SIGTERM, before[0])
+        signal.signal(signal.SIGINT, before[1])

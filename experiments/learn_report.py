@@ -74,11 +74,13 @@ def summarize(state: State) -> dict[str, Any]:
         walls[name] = {"training_s": round(sum(steps), 1), "random_twins_s": round(sum(twins), 1),
                        "trials_s": round(sum(trials), 1)}
     examples = [a["examples"] for a in actions.values() if a["examples"] is not None]
+    converged = [a["examples"] for a in actions.values() if a["converged"]]
     run = [t for t in state.trials if t["arm"] == "learned"]
     overall = arm_figures(run)
     return {"experiment": "learn", "seed": settings["seed"], "trials_per_action": settings["trials"],
             "label_budget": settings["budget"], "pairs": settings["pairs"],
             "median_examples": statistics.median(examples) if examples else None,
+            "median_examples_to_converge": statistics.median(converged) if converged else None,
             "first_try_success": overall.get("first_try"), "within_2_tries": overall.get("within_2"),
             "baseline_first_try_success": arm_figures([t for t in state.trials if t["arm"] == "no_learning"])
             .get("first_try"),
@@ -211,7 +213,8 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         "# Learning where behaviors succeed: thesis tables 9 and 10 in simulation",
         "",
         f"Made by `rosco experiment learn --pairs {','.join(s['pairs'])} --trials {s['trials']} --budget {s['budget']} "
-        f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g} --rtf {s.get('rtf', 'max')}` (seed "
+        f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g} --rtf {s.get('rtf', 'max')}"
+        f"{'' if s.get('random_baseline', True) else ' --no-random-baseline'}` (seed "
         f"{s['seed']}; the same command goes on after an interruption). The simulator ran "
         "with its default camera errors and base odometry noise; success is the simulator's ground truth. See "
         "docs/learning.md for what each step does.",
@@ -222,6 +225,7 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
                     for key, step in state.steps.items()
                     if key.startswith("init:") and step.get("query") == "active") + ".",
         "",
+        *_progress(state, summary),
         "## Table 9: training examples gathered for each action",
         "",
         "| Action | Positive Ex. | Negative Ex. | Total | stopped because | random sampling: Pos. / Neg. |",
@@ -232,7 +236,8 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         lines.append(f"| {a['label']} (`{action}`) | {_num(a['positives'])} | {_num(a['negatives'])} | "
                      f"{_num(a['examples'])} | {a['stop_reason'] or '-'} | "
                      f"{_num(r['positives'])} / {_num(r['negatives'])} |")
-    lines += ["", f"Median examples per action: {_num(summary['median_examples'])} (thesis: 77).", "",
+    lines += ["", f"Median examples per action: {_num(summary['median_examples'])}; of the actions whose stop rule "
+              f"fired: {_num(summary['median_examples_to_converge'])} (thesis: 77).", "",
               f"## Table 10: tries until success in {s['trials']} trials per action",
               "", "Each trial starts from its own start pose, drawn around the deployment's parking pose "
               f"(±{START_SPREAD_M * 100:g} cm, ±{START_SPREAD_DEG:g}°); the three arms of a trial start from the "
@@ -253,7 +258,7 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
               f"{_fraction(summary['random_first_try_success'])} | {_fraction(summary['baseline_first_try_success'])} "
               f"| ≥ 95 % [88.3 %] |",
               f"| success within 2 tries | {_fraction(summary['within_2_tries'])} | | | 100 % [97.5 %] |",
-              f"| median examples to converge | {_num(summary['median_examples'])} | | | ≤ 60 [77] |", "",
+              f"| median examples to converge | {_num(summary['median_examples_to_converge'])} | | | ≤ 60 [77] |", "",
               "Wall time per pair, on 2 cores: "
               + "; ".join(f"{name}: training {w['training_s'] / 60:.1f} min, random twins {w['random_twins_s'] / 60:.1f} "
                           f"min, trials {w['trials_s'] / 60:.1f} min" for name, w in summary["wall_time"].items())
@@ -261,6 +266,20 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
               "Files: summary.json, trials.csv (every trial), training.csv, labels.csv (every label), "
               "learning_curves.png, examples.png, tries.png, overlays/ (the predicted success region).", ""]
     return "\n".join(lines)
+
+
+def _progress(state: State, summary: dict[str, Any]) -> list[str]:
+    """A line saying the run is not finished, if it is not."""
+    s = state.settings
+    arms = [a for a in s["arms"] if a != "random" or s.get("random_baseline", True)]
+    twins = 2 if s.get("random_baseline", True) else 1
+    steps = sum(key.startswith("train:") for key in state.steps)
+    trials = len(state.trials)
+    want_steps, want_trials = twins * len(summary["actions"]), len(summary["actions"]) * s["trials"] * len(arms)
+    if steps >= want_steps and trials >= want_trials:
+        return []
+    return [f"**Under way:** {steps} of {want_steps} training steps and {trials} of {want_trials} trials done; "
+            "the same command goes on from here.", ""]
 
 
 def _num(value: Any) -> str:

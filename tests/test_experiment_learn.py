@@ -79,7 +79,9 @@ def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_pat
     readme = (tmp_path / "report" / "README.md").read_text()
     assert "| Living room switch off (`living_light_off`) | 8 | 13 | 21 | converged: ... | 5 / 16 |" in readme
     assert "| Living room switch off | 1 | 1 | 0 | 0 | 50 % | 0 % |" in readme
+    assert summary["median_examples_to_converge"] == 21
     assert "seed 7" in readme
+    assert "**Under way:** 2 of 4 training steps and 6 of 12 trials done" in readme
     assert (tmp_path / "report" / "trials.csv").read_text().count("\n") == 1 + len(state.trials)
     assert summarize(state)["actions"]["living_light_on"]["trials"] == 0       # not run yet: no figures
 

@@ -154,11 +154,12 @@ class TransformBuffer:
     def lookup(self, target: str, source: str, time: float | None = None, wait_s: float = 0.0) -> Transform:
         """The pose of `source` in `target` (target <- source), at `time` or the newest.
 
-        With `wait_s`, a stale edge is waited for up to that long (clock time) before the
-        StaleFrameError; never on the bus's handler thread, which is what delivers the edges."""
+        With `wait_s`, a stale edge, or a frame not heard of yet (one just published by another
+        process), is waited for up to that long (clock time) before the error; never on the bus's
+        handler thread, which is what delivers the edges."""
         try:
             return self._lookup(target, source, time)
-        except StaleFrameError:
+        except FrameError:
             if wait_s <= 0 or self._bus.on_handler_thread():
                 raise
             if not self.clock.wait_until(lambda: self.can_transform(target, source, time), wait_s):

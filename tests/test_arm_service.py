@@ -296,8 +296,8 @@ def test_goals_outside_limits_or_in_unknown_frames_are_refused_clearly(pr2):
     line = pr2.arm.line_to("left", (0.5, 0.2, 1.0), frame="l_gripper_tool_frme", timeout=10)
     assert line.status is GoalStatus.REJECTED
     assert "unknown frame 'l_gripper_tool_frme'; did you mean 'l_gripper_tool_frame'" in line.text
-    look = pr2.arm.look_at("kitchen_tabel", timeout=10)
-    assert look.status is GoalStatus.REJECTED and "unknown frame 'kitchen_tabel'" in look.text
+    look = pr2.arm.look_at("kitchen_tabel", timeout=10)     # waited for (it may be on its way), then refused
+    assert look.status is GoalStatus.ABORTED and "unknown frame 'kitchen_tabel'" in look.text
     chase = pr2.arm.waypoints("l_gripper_tool_frame", {"left": [(1.0, (0.1, 0, 0), (0, 0, 0, 1))]}, timeout=10)
     assert chase.status is GoalStatus.REJECTED and "moves with the arm" in chase.text
 

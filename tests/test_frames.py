@@ -67,6 +67,12 @@ def test_a_stale_edge_is_waited_for_when_asked_but_never_on_the_handler_thread(b
     fresh.start()
     assert np.allclose(buffer.lookup("odom", "base", wait_s=5.0).translation, 0.0)
     fresh.join()
+    # A frame not heard of yet (just published elsewhere) is waited for too: regression of a
+    # handoff whose look_at was refused "unknown frame 'task_frame'" as the executive bound it.
+    late = threading.Timer(0.3, lambda: buffer.add("odom", "task", clock.now(), Transform.identity()))
+    late.start()
+    assert np.allclose(buffer.lookup("odom", "task", wait_s=5.0).translation, 0.0)
+    late.join()
     buffer.add("odom", "base2", clock.now() - 1.0, Transform.identity())
     on_handler: list[BaseException] = []
 

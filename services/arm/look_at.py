@@ -66,9 +66,12 @@ def _target(robot: ArmRobot, goal: look_at_goal_t) -> np.ndarray:
 
 
 def validate(robot: ArmRobot, goal: look_at_goal_t) -> str | None:
+    """The goal's own numbers; its frame is looked up when it runs, which may wait for it: a frame
+    another process has just published (a run's task frame) may not have reached this one yet."""
     if not math.isfinite(goal.duration) or goal.duration < 0:
         return f"duration must be >= 0 s (0: from a {HEAD_SPEED:g} rad/s head speed), got {goal.duration:g}"
-    _target(robot, goal)
+    if not all(math.isfinite(v) for v in goal.point):
+        return f"point {tuple(goal.point)} has a non-finite number"
     return None
 
 

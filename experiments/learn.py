@@ -57,6 +57,8 @@ PRACTICES = 3                # practice commands that end in an error before an 
 PER_LABEL_S = 240.0          # a practice command's timeout: this per label, and ...
 COMMAND_S = 900.0            # ... any other command's
 TRUTH_WAIT_S = 5.0
+# Processes report `running` before the simulator has loaded its home (about 10 s on 2 cores).
+SIM_START_S = 120.0
 
 
 @dataclass
@@ -120,6 +122,14 @@ class Truth:
             self.count += 1
             self._cond.notify_all()
 
+    def started(self, timeout: float = SIM_START_S) -> "Truth":
+        """Once the simulator has published its first state: a resumed run asks for it at once."""
+        with self._cond:
+            if not self._cond.wait_for(lambda: self.count > 0, timeout):
+                raise RuntimeError(f"no sim/ground_truth within {timeout:g} s of launching: "
+                                   f"see the simulator's log in the work folder's launch-logs/")
+        return self
+
     def fresh(self) -> "Truth":
         """After two newer messages than now: the state after whatever just ended."""
         with self._cond:
@@ -162,7 +172,7 @@ class Experiment:
         self.on_step = on_step
         with launched("default", lcm_url=self.url, env=self.launch_env, log_dir=self.work / "launch-logs"), \
                 Bus("experiment-learn", self.url) as bus:
-            self.bus, self.truth = bus, Truth(bus)
+            self.bus, self.truth = bus, Truth(bus).started()
             for pair in self.pairs:
                 self._init(pair)
                 for act in pair.acts:

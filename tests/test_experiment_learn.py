@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -11,10 +12,12 @@ import pytest
 
 from executive.behavior import load_behavior
 from experiments.cli import stop_on_signals
-from experiments.learn import Experiment, Settings, State, twin_name
+from experiments.learn import Experiment, Settings, State, Truth, twin_name
 from experiments.learn_report import arm_figures, summarize, write_report
 from experiments.pairs import PAIRS
+from lcmtypes import ground_truth_t
 from learning.store import LearnerStore
+from rosco.bus import Bus
 from rosco.errors import UserError
 
 
@@ -132,3 +135,21 @@ def test_a_terminated_experiment_unwinds_as_ctrl_c_does_so_its_set_is_stopped():
     finally:
         signal.signal(signal.SIGTERM, before[0])
         signal.signal(signal.SIGINT, before[1])
+
+
+def test_the_experiment_waits_for_a_simulator_still_loading_its_home():
+    """Regression: a resumed run asked for the device's state at once, and died because the
+    simulator (reported `running`) had not published yet; nothing at all is a clear error."""
+    with Bus("test-truth") as bus, Bus("test-sim") as sim:
+        truth = Truth(bus)
+        with pytest.raises(RuntimeError, match="launch-logs"):
+            truth.started(timeout=0.3)
+        state = ground_truth_t()
+        state.robot_pose.orientation = [0.0, 0.0, 0.0, 1.0]
+        state.lights_json = json.dumps({"living_room": True})
+        late = threading.Timer(0.5, sim.publish, ("sim/ground_truth", state))
+        late.start()
+        try:
+            assert truth.started(timeout=10.0).lights == {"living_room": True}
+        finally:
+            late.cancel()

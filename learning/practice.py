@@ -22,7 +22,7 @@ from typing import Callable
 from lcmtypes import executive_status_t, learn_feedback_t, navigate_goal_t, tuck_goal_t
 from learning.active import ActiveParams, Query, StopRule
 from learning.learner import Learner
-from rosco.actions import ActionClient, GoalStatus
+from rosco.actions import ActionClient, ClientGoalHandle, GoalStatus
 from rosco.bus import Bus
 from rosco.channels import NAVIGATE, TUCK
 from rosco.clock import Clock
@@ -149,43 +149,38 @@ class Practice:
     def _go_to(self, pose: tuple[float, float, float]) -> None:
         """Tucks the arms (a run that aborted may have left one out: the base drives only tucked),
         then drives to the practice pose."""
-        self._tuck_arms()
+        tuck = tuck_goal_t()
+        tuck.tuck_left = tuck.tuck_right = True
+        handle = self._await_goal(self._tuck, tuck, TUCK_TIMEOUT_S, "arm/tuck before driving on")
+        if handle is None:
+            return
+        if handle.status is not GoalStatus.SUCCEEDED:
+            raise PracticeError(f"arm/tuck before driving to the next practice pose ended {_ending(handle)}: "
+                                f"see `rosco log arm`")
         x, y, yaw = pose
         goal = navigate_goal_t()
         goal.frame = "map"
         goal.pose.position = [x, y, 0.0]
         goal.pose.orientation = [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
-        handle = self._navigate.send_goal(goal, server_timeout=10.0)
-        deadline = self.clock.now() + NAVIGATE_TIMEOUT_S
-        while not handle.wait(0.1):
-            if self.cancelled.is_set() or self.clock.now() > deadline:
-                handle.cancel()
-                handle.wait(2.0)
-                if self.cancelled.is_set():
-                    return
-                raise PracticeError(f"base/navigate to the practice pose ({x:.2f}, {y:.2f}) took longer than "
-                                    f"{NAVIGATE_TIMEOUT_S:g} s")
-        if handle.status is not GoalStatus.SUCCEEDED:
+        handle = self._await_goal(self._navigate, goal, NAVIGATE_TIMEOUT_S,
+                                  f"base/navigate to the practice pose ({x:.2f}, {y:.2f})")
+        if handle is not None and handle.status is not GoalStatus.SUCCEEDED:
             raise PracticeError(f"base/navigate to the practice pose ({x:.2f}, {y:.2f}, "
-                                f"{math.degrees(yaw):.0f} deg) ended {handle.status.name if handle.status else 'LOST'}"
-                                f"{': ' + handle.text if handle.text else ''}: move or remove that practice pose")
+                                f"{math.degrees(yaw):.0f} deg) ended {_ending(handle)}: move or remove that practice pose")
 
-    def _tuck_arms(self) -> None:
-        goal = tuck_goal_t()
-        goal.tuck_left = goal.tuck_right = True
-        handle = self._tuck.send_goal(goal, server_timeout=10.0)
-        deadline = self.clock.now() + TUCK_TIMEOUT_S
+    def _await_goal(self, client: ActionClient, goal: object, timeout_s: float, what: str) -> ClientGoalHandle | None:
+        """The goal's handle once it ended; None if practice was cancelled meanwhile (the goal is
+        cancelled too); PracticeError if it outlasts `timeout_s`."""
+        handle = client.send_goal(goal, server_timeout=10.0)
+        deadline = self.clock.now() + timeout_s
         while not handle.wait(0.1):
             if self.cancelled.is_set() or self.clock.now() > deadline:
                 handle.cancel()
                 handle.wait(2.0)
                 if self.cancelled.is_set():
-                    return
-                raise PracticeError(f"arm/tuck took longer than {TUCK_TIMEOUT_S:g} s before driving on")
-        if handle.status is not GoalStatus.SUCCEEDED:
-            raise PracticeError(f"arm/tuck before driving to the next practice pose ended "
-                                f"{handle.status.name if handle.status else 'LOST'}"
-                                f"{': ' + handle.text if handle.text else ''}: see `rosco log arm`")
+                    return None
+                raise PracticeError(f"{what} took longer than {timeout_s:g} s")
+        return handle
 
     def _run(self, behavior: str, deployment: str, mode: str) -> tuple[str, str]:
         """Runs a behavior on the executive: (the learning node's outcome, or the run's; why)."""
@@ -217,6 +212,10 @@ class Practice:
         last = self.store.history(self.action.name, limit=1)
         msg.in_margin = last[0].margin if last and last[0].margin is not None else -1
         self.feedback(msg)
+
+
+def _ending(handle: ClientGoalHandle) -> str:
+    return f"{handle.status.name if handle.status else 'LOST'}{': ' + handle.text if handle.text else ''}"
 
 
 def learning_outcome(status: executive_status_t) -> str:

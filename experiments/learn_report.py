@@ -1,6 +1,7 @@
-"""The learning experiment's report: README.md (the thesis' tables 9 and 10 in its layout, with
-the baselines beside them), summary.json, CSV files, plots and overlays, from the experiment's
-state and its learner store. Rewritten after every step, so a partial run has a partial report."""
+"""The learning experiment's report: README.md (the thesis' tables 9 and 10 for hand-made pairs,
+11 and 12 for user-style ones, in its layout, with the baselines beside them), summary.json, CSV
+files, plots and overlays, from the experiment's state and its learner store. Rewritten after
+every step, so a partial run has a partial report."""
 from __future__ import annotations
 
 import csv
@@ -24,6 +25,8 @@ from rosco.files import write_file_atomically  # noqa: E402
 from rosco.images import encode_rgb  # noqa: E402
 
 OVERLAY_WIDTH = 640
+# authored: (examples table, trials table, what, the thesis' median examples)
+GROUPS = {"hand": (9, 10, "hand-made pairs", "77"), "user": (11, 12, "user-style pairs", "98.5")}
 
 
 def arm_figures(trials: list[dict[str, Any]]) -> dict[str, Any]:
@@ -51,7 +54,7 @@ def summarize(state: State) -> dict[str, Any]:
             by_arm = {arm: arm_figures([t for t in state.trials if t["action"] == act.action and t["arm"] == arm])
                       for arm in settings["arms"]}
             actions[act.action] = {
-                "pair": name, "label": act.label, "deployment": act.deployment,
+                "pair": name, "authored": PAIRS[name].authored, "label": act.label, "deployment": act.deployment,
                 "examples": trained.get("labels_at_stop"), "positives": trained.get("positives"),
                 "negatives": trained.get("negatives"), "converged": trained.get("converged"),
                 "stop_reason": trained.get("stop_reason"), "wall_s_training": trained.get("wall_s"),
@@ -73,19 +76,26 @@ def summarize(state: State) -> dict[str, Any]:
         trials = [t.get("wall_s", 0.0) for t in state.trials if t["action"] in acts]
         walls[name] = {"training_s": round(sum(steps), 1), "random_twins_s": round(sum(twins), 1),
                        "trials_s": round(sum(trials), 1)}
-    examples = [a["examples"] for a in actions.values() if a["examples"] is not None]
-    converged = [a["examples"] for a in actions.values() if a["converged"]]
-    run = [t for t in state.trials if t["arm"] == "learned"]
-    overall = arm_figures(run)
     return {"experiment": "learn", "seed": settings["seed"], "trials_per_action": settings["trials"],
             "label_budget": settings["budget"], "pairs": settings["pairs"],
-            "median_examples": statistics.median(examples) if examples else None,
+            **_overall(actions, state.trials),
+            "by_authoring": {group: _overall({a: v for a, v in actions.items() if v["authored"] == group},
+                                             [t for t in state.trials if actions[t["action"]]["authored"] == group])
+                             for group in ("hand", "user")},
+            "wall_time": walls, "actions": actions}
+
+
+def _overall(actions: dict[str, Any], trials: list[dict[str, Any]]) -> dict[str, Any]:
+    """The headline figures over some actions and their trials."""
+    examples = [a["examples"] for a in actions.values() if a["examples"] is not None]
+    converged = [a["examples"] for a in actions.values() if a["converged"]]
+    overall = arm_figures([t for t in trials if t["arm"] == "learned"])
+    return {"median_examples": statistics.median(examples) if examples else None,
             "median_examples_to_converge": statistics.median(converged) if converged else None,
             "first_try_success": overall.get("first_try"), "within_2_tries": overall.get("within_2"),
-            "baseline_first_try_success": arm_figures([t for t in state.trials if t["arm"] == "no_learning"])
+            "baseline_first_try_success": arm_figures([t for t in trials if t["arm"] == "no_learning"])
             .get("first_try"),
-            "random_first_try_success": arm_figures([t for t in state.trials if t["arm"] == "random"]).get("first_try"),
-            "wall_time": walls, "actions": actions}
+            "random_first_try_success": arm_figures([t for t in trials if t["arm"] == "random"]).get("first_try")}
 
 
 def write_report(state: State, out: Path, store_root: Path) -> dict[str, Any]:
@@ -210,7 +220,7 @@ def _fraction(value: float | None) -> str:
 def _readme(state: State, summary: dict[str, Any]) -> str:
     s = state.settings
     lines = [
-        "# Learning where behaviors succeed: thesis tables 9 and 10 in simulation",
+        "# Learning where behaviors succeed: thesis tables 9 to 12 in simulation",
         "",
         f"Made by `rosco experiment learn --pairs {','.join(s['pairs'])} --trials {s['trials']} --budget {s['budget']} "
         f"--seed {s['seed']} --seed-error {s.get('seed_error_cm', 0.0):g} --rtf {s.get('rtf', 'max')}"
@@ -226,39 +236,20 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
                     if key.startswith("init:") and step.get("query") == "active") + ".",
         "",
         *_progress(state, summary),
-        "## Table 9: training examples gathered for each action",
-        "",
-        "| Action | Positive Ex. | Negative Ex. | Total | stopped because | random sampling: Pos. / Neg. |",
-        "|---|---|---|---|---|---|",
     ]
-    for action, a in summary["actions"].items():
-        r = a["baselines"]["random"]
-        lines.append(f"| {a['label']} (`{action}`) | {_num(a['positives'])} | {_num(a['negatives'])} | "
-                     f"{_num(a['examples'])} | {a['stop_reason'] or '-'} | "
-                     f"{_num(r['positives'])} / {_num(r['negatives'])} |")
-    lines += ["", f"Median examples per action: {_num(summary['median_examples'])}; of the actions whose stop rule "
-              f"fired: {_num(summary['median_examples_to_converge'])} (thesis: 77).", "",
-              f"## Table 10: tries until success in {s['trials']} trials per action",
-              "", "Each trial starts from its own start pose, drawn around the deployment's parking pose "
-              f"(±{START_SPREAD_M * 100:g} cm, ±{START_SPREAD_DEG:g}°); the three arms of a trial start from the "
-              "same pose.", "",
-              "| Action | 1st try | 2nd try | 3rd+ | failed | first try: random sampling | first try: no learning |",
-              "|---|---|---|---|---|---|---|"]
-    for action, a in summary["actions"].items():
-        learned = a["arms"]["learned"]
-        if not learned.get("trials"):
-            continue
-        tries = learned["tries_until_success"]
-        lines.append(f"| {a['label']} | {tries.count(1)} | {tries.count(2)} | {sum(t >= 3 for t in tries)} | "
-                     f"{learned['failures']} | {_fraction(a['baselines']['random'].get('first_try'))} | "
-                     f"{_fraction(a['baselines']['no_learning'].get('first_try'))} |")
+    for group, (examples_table, trials_table, title, thesis_median) in GROUPS.items():
+        actions = {action: a for action, a in summary["actions"].items() if a["authored"] == group}
+        if actions:
+            lines += _tables(actions, summary["by_authoring"][group], s["trials"], examples_table, trials_table,
+                             title, thesis_median)
     lines += ["", "## Overall", "",
               "| figure | learned | random sampling | no learning | target [thesis] |", "|---|---|---|---|---|",
               f"| first-try success | {_fraction(summary['first_try_success'])} | "
               f"{_fraction(summary['random_first_try_success'])} | {_fraction(summary['baseline_first_try_success'])} "
               f"| ≥ 95 % [88.3 %] |",
               f"| success within 2 tries | {_fraction(summary['within_2_tries'])} | | | 100 % [97.5 %] |",
-              f"| median examples to converge | {_num(summary['median_examples_to_converge'])} | | | ≤ 60 [77] |", "",
+              f"| median examples to converge | {_num(summary['median_examples_to_converge'])} | | | "
+              "≤ 60 [77 hand-made, 98.5 user-made] |", "",
               "Wall time per pair, on 2 cores: "
               + "; ".join(f"{name}: training {w['training_s'] / 60:.1f} min, random twins {w['random_twins_s'] / 60:.1f} "
                           f"min, trials {w['trials_s'] / 60:.1f} min" for name, w in summary["wall_time"].items())
@@ -266,6 +257,38 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
               "Files: summary.json, trials.csv (every trial), training.csv, labels.csv (every label), "
               "learning_curves.png, examples.png, tries.png, overlays/ (the predicted success region).", ""]
     return "\n".join(lines)
+
+
+def _tables(actions: dict[str, Any], figures: dict[str, Any], trials: int, examples_table: int, trials_table: int,
+            title: str, thesis_median: str) -> list[str]:
+    lines = [f"## Table {examples_table}: training examples gathered for each action ({title})", "",
+             "| Action | Positive Ex. | Negative Ex. | Total | stopped because | random sampling: Pos. / Neg. |",
+             "|---|---|---|---|---|---|"]
+    for action, a in actions.items():
+        r = a["baselines"]["random"]
+        lines.append(f"| {a['label']} (`{action}`) | {_num(a['positives'])} | {_num(a['negatives'])} | "
+                     f"{_num(a['examples'])} | {a['stop_reason'] or '-'} | "
+                     f"{_num(r['positives'])} / {_num(r['negatives'])} |")
+    lines += ["", f"Median examples per action: {_num(figures['median_examples'])}; of the actions whose stop rule "
+              f"fired: {_num(figures['median_examples_to_converge'])} (thesis: {thesis_median}).", "",
+              f"## Table {trials_table}: tries until success in {trials} trials per action ({title})",
+              "", "Each trial starts from its own start pose, drawn around the deployment's parking pose "
+              f"(±{START_SPREAD_M * 100:g} cm, ±{START_SPREAD_DEG:g}°); the three arms of a trial start from the "
+              "same pose.", "",
+              "| Action | 1st try | 2nd try | 3rd+ | failed | first try: random sampling | first try: no learning |",
+              "|---|---|---|---|---|---|---|"]
+    for a in actions.values():
+        learned = a["arms"]["learned"]
+        if not learned.get("trials"):
+            continue
+        tries = learned["tries_until_success"]
+        lines.append(f"| {a['label']} | {tries.count(1)} | {tries.count(2)} | {sum(t >= 3 for t in tries)} | "
+                     f"{learned['failures']} | {_fraction(a['baselines']['random'].get('first_try'))} | "
+                     f"{_fraction(a['baselines']['no_learning'].get('first_try'))} |")
+    lines += ["", f"First try {_fraction(figures['first_try_success'])}, within 2 tries "
+              f"{_fraction(figures['within_2_tries'])} (no learning: first try "
+              f"{_fraction(figures['baseline_first_try_success'])}).", ""]
+    return lines
 
 
 def _progress(state: State, summary: dict[str, Any]) -> list[str]:

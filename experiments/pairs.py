@@ -4,6 +4,11 @@ simulator's ground truth says whether each action's effect happened.
 A pair is two actions on one device, each the other's complement: switch off and on, pull and
 push. Each action names its behavior (a shipped file with a `learning` node of that action) and
 its deployment (a drawer's push acts on the open drawer's deployment).
+
+Hand-made pairs (tables 9 and 10) are the shipped learning behaviors. User-style pairs (tables 11
+and 12, behaviors/learning/users/) act on the same devices the way the thesis' participants
+built theirs: another side of the hand, another opening, orientation or offset, each pair named
+after how it touches the device.
 """
 from __future__ import annotations
 
@@ -46,10 +51,11 @@ class Act:
     deployment: str
     effect: Effect
     label: str                  # its row in the tables, as the thesis names them
+    folder: str = "behaviors/learning"
 
     @property
     def behavior(self) -> str:
-        return f"behaviors/learning/{self.action}.yaml"
+        return f"{self.folder}/{self.action}.yaml"
 
 
 @dataclass(frozen=True)
@@ -58,6 +64,7 @@ class Pair:
     device: str                 # what it is, for the report
     first: Act
     second: Act
+    authored: str = "hand"      # "hand" (tables 9, 10) or "user" (tables 11, 12)
 
     @property
     def acts(self) -> tuple[Act, Act]:
@@ -87,6 +94,21 @@ def _drawer(name: str, drawer: str, deployment: str, device: str) -> Pair:
                 Act(f"{name}_push", f"{deployment}_open", Effect("drawer", where, False), f"{device} close"))
 
 
+USERS = "behaviors/learning/users"
+
+
+def _user_lights(name: str, room: str, deployment: str, device: str) -> Pair:
+    return Pair(name, device,
+                Act(f"{name}_off", deployment, Effect("light", room, False), f"{device} off", USERS),
+                Act(f"{name}_on", deployment, Effect("light", room, True), f"{device} on", USERS), "user")
+
+
+def _user_rocker(name: str, deployment: str, lamp: str, device: str) -> Pair:
+    return Pair(name, device,
+                Act(f"{name}_on", deployment, Effect("light", lamp, True), f"{device} on", USERS),
+                Act(f"{name}_off", deployment, Effect("light", lamp, False), f"{device} off", USERS), "user")
+
+
 PAIRS: dict[str, Pair] = {pair.name: pair for pair in (
     _lights("living_light", "living_room", "living_light", "Living room switch"),
     _lights("kitchen_light", "kitchen", "kitchen_light", "Kitchen switch"),
@@ -95,4 +117,8 @@ PAIRS: dict[str, Pair] = {pair.name: pair for pair in (
     _drawer("bedroom_drawers_middle", "middle", "bedroom_drawers_middle", "Middle drawer (knob)"),
     _rocker("living_rocker", "living_room/floor_lamp", "Living room rocker (decora)"),
     _rocker("closet_rocker", "kitchen/counter_lamp", "Kitchen rocker (mini)"),
+    _user_lights("living_light_side", "living_room", "living_light", "Switch (1), side of the hand"),
+    _user_lights("living_light_angled", "living_room", "living_light", "Switch (2), half-open hand at an angle"),
+    _user_rocker("living_rocker_flat", "living_rocker", "living_room/floor_lamp", "Rocker (1), rolled closed hand"),
+    _user_rocker("living_rocker_tips", "living_rocker", "living_room/floor_lamp", "Rocker (2), two fingertips"),
 )}

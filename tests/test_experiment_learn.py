@@ -89,6 +89,29 @@ def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_pat
     assert summarize(state)["actions"]["living_light_on"]["trials"] == 0       # not run yet: no figures
 
 
+def test_user_style_pairs_get_tables_11_and_12_and_figures_of_their_own(tmp_path: Path):
+    state = State(vars(Settings(["living_light", "living_rocker_tips"], trials=1, budget=30, seed=3))
+                  | {"arms": ["learned", "no_learning"]})
+    state.steps["train:living_light_off"] = {"labels_at_stop": 30, "positives": 9, "negatives": 21, "converged": False}
+    state.steps["train:living_rocker_tips_on"] = {"labels_at_stop": 24, "positives": 10, "negatives": 14,
+                                                  "converged": True}
+    state.trials = [trial("living_light_off", "learned", 1, 1, True),
+                    trial("living_rocker_tips_on", "learned", 1, 2, True)]
+    with LearnerStore("default", root=tmp_path / "store"):
+        pass
+    summary = write_report(state, tmp_path / "report", tmp_path / "store")
+    assert summary["actions"]["living_rocker_tips_on"]["authored"] == "user"
+    hand, user = summary["by_authoring"]["hand"], summary["by_authoring"]["user"]
+    assert (hand["first_try_success"], hand["median_examples_to_converge"]) == (1.0, None)
+    assert (user["first_try_success"], user["within_2_tries"], user["median_examples_to_converge"]) == (0.0, 1.0, 24)
+    assert summary["first_try_success"] == 0.5                      # over both
+    readme = (tmp_path / "report" / "README.md").read_text()
+    user_tables = readme[readme.index("## Table 11"):readme.index("## Overall")]
+    assert "## Table 12" in user_tables and "`living_rocker_tips_on`" in user_tables
+    assert "living_light_off" not in user_tables and "thesis: 98.5" in user_tables
+    assert readme.index("## Table 9") < readme.index("## Table 10") < readme.index("## Table 11")
+
+
 def test_going_on_needs_the_same_seed_and_budget_and_unknown_pairs_are_named(tmp_path: Path):
     out = tmp_path / "report"
     Experiment(Settings(["living_light"], seed=1, budget=40), out).state.save(out / ".work" / "state.json")

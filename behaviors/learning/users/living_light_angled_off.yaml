@@ -1,0 +1,53 @@
+# Switch (2), as a participant built it: the hand half open (3 cm), coming in 20 deg from the
+# robot's right, its task frame 1 cm out from the plate (offset), pushing the toggle down.
+# User-style pair (thesis tables 11 and 12): see experiments/pairs.py.
+format: 1
+name: living_light_angled_off
+description: switch the living room light off with the half-open hand, coming in at an angle
+outcomes: [succeeded, aborted]
+start: situate
+states:
+  situate:
+    block: state_machine
+    params: {file: ../../stubs/situate.yaml}
+    transitions: {succeeded: raise_torso, aborted: aborted}
+  raise_torso:
+    block: spine
+    params: {height: 20}
+    transitions: {succeeded: shape_hand, aborted: aborted}
+  shape_hand:
+    block: gripper
+    params: {side: right, opening: 3, effort: 40}
+    transitions: {succeeded: learned, aborted: aborted}
+  learned:
+    block: learning
+    params: {action: living_light_angled_off, mode: execute, verify: light_switch, complement: living_light_angled_on,
+             side: right, offset: 1}
+    machine:
+      start: push_down
+      outcomes: [succeeded, aborted]
+      states:
+        push_down:
+          block: velocity_priority
+          params:
+            frame: task_frame
+            allow_skipped: 5
+            waypoints:
+              - {arm: right, x: 0.15, y: -0.03, z: 0.06, yaw: 160, time: 3.0}
+              - {arm: right, x: 0.015, y: 0.0, z: 0.06, yaw: 160, time: 2.0}
+              - {arm: right, x: 0.015, y: 0.0, z: -0.01, yaw: 160, time: 1.5}
+              - {arm: right, x: 0.1, y: -0.03, z: -0.01, yaw: 160, time: 1.5}
+          transitions: {succeeded: back, aborted: back}
+        back:
+          block: tuck
+          params: {left: true, right: false}
+          transitions: {succeeded: succeeded, aborted: aborted}
+    transitions: {succeeded: tuck_arms, failed: tuck_arms_after_failure, nothing_to_try: tuck_arms, aborted: aborted}
+  tuck_arms:
+    block: tuck
+    params: {left: true, right: true}
+    transitions: {succeeded: succeeded, aborted: aborted}
+  tuck_arms_after_failure:
+    block: tuck
+    params: {left: true, right: true}
+    transitions: {succeeded: aborted, aborted: aborted}

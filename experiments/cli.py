@@ -5,8 +5,8 @@ import argparse
 import signal
 import sys
 from pathlib import Path
-from typing import Any
 
+from rosco.cli import interrupt_on_sigterm
 from rosco.errors import UserError
 
 
@@ -36,13 +36,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def stop_on_signals() -> None:
-    """SIGTERM, and SIGINT even where a shell started us in the background with it ignored, end
-    the experiment as Ctrl-C does: its launched set is stopped on the way out, its state kept.
-    (On 2026-12-20 a SIGTERMed experiment left its set running.)"""
-    def stop(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
+    """SIGINT, even where a shell started us in the background with it ignored, ends the
+    experiment as Ctrl-C does (SIGTERM does so for every command): its launched set is stopped
+    on the way out, its state kept. (On 2026-12-20 an interrupted experiment left its set running.)"""
+    interrupt_on_sigterm()
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def run_learn(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ imports, not every part's), or all of them for help and for a word no entry name
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from importlib.metadata import entry_points
 
@@ -32,6 +33,15 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def interrupt_on_sigterm() -> None:
+    """SIGTERM unwinds a command as Ctrl-C does, so its `finally` blocks run: a set that `rosco
+    bench` or `rosco experiment` launched is stopped, not left running (it was, when they were
+    stopped with `kill`). Commands that own their signals (the launcher) set their own."""
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, interrupt)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
@@ -43,6 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    interrupt_on_sigterm()
     try:
         return int(args.func(args) or 0)
     except UserError as err:

@@ -141,9 +141,9 @@ class TransformBuffer:
         with self._lock:
             return {c: (e.parent, e.stamps[-1], e.is_static) for c, e in self._edges.items() if e.stamps}
 
-    def can_transform(self, target: str, source: str, time: float | None = None) -> bool:
+    def can_transform(self, target: str, source: str, time: float | None = None, hold: bool = True) -> bool:
         try:
-            self._lookup(target, source, time)
+            self._lookup(target, source, time, hold)
         except FrameError:
             return False
         return True
@@ -151,22 +151,26 @@ class TransformBuffer:
     def wait_for(self, target: str, source: str, timeout: float) -> bool:
         return self.clock.wait_until(lambda: self.can_transform(target, source), timeout)
 
-    def lookup(self, target: str, source: str, time: float | None = None, wait_s: float = 0.0) -> Transform:
+    def lookup(self, target: str, source: str, time: float | None = None, wait_s: float = 0.0,
+               hold: bool = True) -> Transform:
         """The pose of `source` in `target` (target <- source), at `time` or the newest.
 
+        A `time` after an edge's newest stamp gets that newest value if it is not stale (`hold`);
+        with hold=False only an edge heard at or after `time` answers (interpolated), so what
+        moved meanwhile is not placed where it was: a camera image's pose on a turning base.
         With `wait_s`, a stale edge, or a frame not heard of yet (one just published by another
         process), is waited for up to that long (clock time) before the error; never on the bus's
         handler thread, which is what delivers the edges."""
         try:
-            return self._lookup(target, source, time)
+            return self._lookup(target, source, time, hold)
         except FrameError:
             if wait_s <= 0 or self._bus.on_handler_thread():
                 raise
-            if not self.clock.wait_until(lambda: self.can_transform(target, source, time), wait_s):
+            if not self.clock.wait_until(lambda: self.can_transform(target, source, time, hold), wait_s):
                 raise
-            return self._lookup(target, source, time)
+            return self._lookup(target, source, time, hold)
 
-    def _lookup(self, target: str, source: str, time: float | None) -> Transform:
+    def _lookup(self, target: str, source: str, time: float | None, hold: bool = True) -> Transform:
         if target == source:
             return Transform.identity()
         with self._lock:
@@ -177,8 +181,8 @@ class TransformBuffer:
                 raise FrameError(f"frames '{target}' and '{source}' are not connected: '{source}' leads up "
                                  f"to '{up_source[-1][0]}', '{target}' to '{up_target[-1][0]}'")
             now = self.clock.now()
-            to_common = self._compose(up_source, common, time, now)
-            target_to_common = self._compose(up_target, common, time, now)
+            to_common = self._compose(up_source, common, time, now, hold)
+            target_to_common = self._compose(up_target, common, time, now, hold)
         return target_to_common.inverse() * to_common
 
     def _chain(self, frame: str) -> list[tuple[str, _Edge | None]]:
@@ -199,16 +203,16 @@ class TransformBuffer:
         return chain
 
     def _compose(self, chain: list[tuple[str, _Edge | None]], until: str, time: float | None,
-                 now: float) -> Transform:
+                 now: float, hold: bool) -> Transform:
         """common <- chain[0] frame."""
         result = Transform.identity()
         for frame, edge in chain:
             if frame == until:
                 return result
-            result = self._at(frame, edge, time, now) * result
+            result = self._at(frame, edge, time, now, hold) * result
         return result
 
-    def _at(self, child: str, edge: _Edge, time: float | None, now: float) -> Transform:
+    def _at(self, child: str, edge: _Edge, time: float | None, now: float, hold: bool) -> Transform:
         if edge.is_static:
             return _transform(edge.values[-1])
         newest = edge.stamps[-1]
@@ -218,6 +222,9 @@ class TransformBuffer:
                                  f"{now - newest:.2f} s ago (is the process that publishes it running?)")
             return _transform(edge.values[-1])
         if time > newest + 1e-6:
+            if not hold:
+                raise StaleFrameError(f"no transform {edge.parent} -> {child} at t={time:.3f} yet: newest is "
+                                      f"{time - newest:.2f} s older")
             if time - newest > self.max_age_s:
                 raise StaleFrameError(f"no transform {edge.parent} -> {child} at t={time:.3f}: newest is "
                                  f"{time - newest:.2f} s older")

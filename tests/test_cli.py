@@ -1,9 +1,16 @@
 """The `rosco` command: each part registers its commands; a command loads only its own part."""
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import subprocess
 import sys
+import time
 from importlib.metadata import entry_points
+from pathlib import Path
+
+import psutil
 
 from rosco.cli import COMMAND_GROUP, build_parser
 
@@ -15,6 +22,35 @@ def loaded_parts(argv: list[str]) -> str:
     done = subprocess.run([sys.executable, "-c", PROBE.format(argv=argv)], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     return done.stdout.strip()
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_a_terminated_command_stops_the_set_it_launched(tmp_path: Path):
+    """Regression: `rosco run --launch` (and bench, experiment) stopped with SIGTERM died at once
+    and left its launched set running: the launcher has a session of its own."""
+    proc = subprocess.Popen([sys.executable, "-m", "rosco.cli", "run", "behaviors/wave_hello.yaml",
+                             "--launch", "default"], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "ROSCO_HOME": str(tmp_path)})
+    launched: list[psutil.Process] = []
+    try:
+        deadline = time.monotonic() + 120
+        while len(launched) < 3 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+            launched = psutil.Process(proc.pid).children(recursive=True)
+        assert len(launched) >= 3, f"no set came up: {proc.communicate()[1][-2000:]}"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 130
+        _, alive = psutil.wait_procs(launched, timeout=30)
+        assert not alive, f"left running: {[p.cmdline()[-3:] for p in alive]}"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for leftover in launched:
+            with contextlib.suppress(psutil.NoSuchProcess):
+                leftover.kill()
+        proc.communicate()
 
 
 def test_every_entry_names_a_command_its_module_adds():

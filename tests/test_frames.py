@@ -56,6 +56,22 @@ def test_lookup_at_a_past_time_interpolates(bus):
     assert math.degrees(halfway.rotation.as_euler("xyz")[2]) == pytest.approx(45.0)
 
 
+def test_without_hold_a_time_after_the_newest_stamp_waits_for_the_edge_that_brackets_it(bus):
+    clock = Clock(bus, "wall")
+    buffer = TransformBuffer(bus, clock)
+    now = clock.now()
+    buffer.add("odom", "base", now - 0.4, Transform(np.array([0.0, 0, 0]), rotz(0)))
+    assert np.allclose(buffer.lookup("odom", "base", now - 0.2).translation, 0.0)         # held
+    with pytest.raises(StaleFrameError, match="odom -> base at t=.* yet"):
+        buffer.lookup("odom", "base", now - 0.2, hold=False)
+    later = threading.Timer(0.2, lambda: buffer.add("odom", "base", now, Transform(np.array([1.0, 0, 0]), rotz(90))))
+    later.start()
+    between = buffer.lookup("odom", "base", now - 0.2, wait_s=5.0, hold=False)
+    later.join()
+    assert np.allclose(between.translation, [0.5, 0, 0])
+    assert math.degrees(between.rotation.as_euler("xyz")[2]) == pytest.approx(45.0)
+
+
 def test_a_stale_edge_is_waited_for_when_asked_but_never_on_the_handler_thread(bus):
     """Regression: under load robot_state's odom edge lagged 1.1 s and look_at was rejected."""
     clock = Clock(bus, "wall")

@@ -16,6 +16,7 @@ from typing import Iterator
 import cv2
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from benchmarks.perception import Scene, detect_face, detect_tags, rotation_error_deg, snapshot, true_face_xyz
 from lcmtypes import detect_tags_goal_t, tag_detections_t, watch_tags_t
@@ -26,9 +27,9 @@ from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, WATCH_TAGS_C
 from rosco.cli import main as rosco
 from rosco.clicks import CLICKED_POINT_CHANNEL, wait_for_click
 from rosco.clock import Clock
-from rosco.frames import Transform
+from rosco.frames import Transform, TransformBuffer
 from rosco.images import decode_cloud
-from services.perception.service import TAGS_CHANNEL
+from services.perception.service import TAGS_CHANNEL, Cameras
 from tests.support import Processes, wait_for
 
 WALL_TAG = 1                      # the living-room light's tag, on the wall x = 5 facing -x
@@ -86,6 +87,30 @@ def face_tag(world: World, tag_id: int, distance: float, off_normal_deg: float =
     pose = world.scene.view_pose(truth.translation, truth.rotation.apply([0.0, 0.0, 1.0]), distance, off_normal_deg)
     assert world.scene.drive_to(*pose), f"the robot did not reach {pose}"
     return truth
+
+
+def test_a_capture_is_placed_on_the_map_by_the_pose_at_its_time_not_the_newest_before():
+    """Regression: tags hung from odom, which drifts (a task frame 70 cm off after 40 min), and a
+    capture took the newest odometry before it, up to 0.45 s old under load on a turning base."""
+    with Bus("cameras-test") as bus:
+        clock = Clock(bus, "wall")
+        tf = TransformBuffer(bus, clock)
+        cameras = Cameras(bus, clock, tf, ("map", "odom"))
+        try:
+            now = clock.now()
+            tf.add("odom", "base_footprint", now - 0.4, Transform.identity())
+            frame, pose = cameras.base_at(now - 0.4)
+            assert frame == "odom" and np.allclose(pose.translation, 0.0)        # no localizer: odom
+            for stamp in (now - 1.0, now):              # the localizer's correction, held still
+                tf.add("map", "odom", stamp, Transform(np.array([0.0, 1.0, 0.0]), Rotation.identity()))
+            moved = Transform(np.array([1.0, 0.0, 0.0]), Rotation.identity())
+            lagging = threading.Timer(0.2, lambda: tf.add("odom", "base_footprint", now, moved))
+            lagging.start()
+            frame, pose = cameras.base_at(now - 0.2)
+            lagging.join()
+            assert frame == "map" and np.allclose(pose.translation, [0.5, 1.0, 0.0])
+        finally:
+            cameras.close()
 
 
 @pytest.mark.parametrize("distance, max_mm, max_deg", [(1.0, 10.0, 2.0), (2.0, 20.0, 3.0)])

@@ -55,7 +55,11 @@ from services.perception.faces import FaceDetector
 from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, reproject_pixels
 
 TAGS_CHANNEL = "perception/tags"
-DEFAULT_FIXED_FRAME = "odom"
+# Tags and faces hang from the first of these on tf. The map first: a tag seen an hour ago is
+# still where it was on the map, while odometry drifts (2 deg of heading in 10 min of practice,
+# 2026-12-20): from a pose where the tag was not seen again, its frame in odom put the robot in a
+# doorway 70 cm off. Odom without a localizer (a set with no base service).
+DEFAULT_FIXED_FRAMES = ("map", "odom")
 DEFAULT_TAG_HZ = 1.0            # looks per sim second while a watch is alive
 MAX_WATCH_S = 3600.0
 REPUBLISH_HZ = 1.0
@@ -97,7 +101,8 @@ class Capture:
     depth_m: np.ndarray | None
     K: np.ndarray
     camera_in_base: Transform
-    fixed_from_base: Transform | None     # None: the fixed frame was not on tf at capture
+    fixed_from_base: Transform | None     # None: no fixed frame was on tf at capture
+    fixed_frame: str = ""                 # the frame fixed_from_base is in
 
     @property
     def fixed_from_camera(self) -> Transform | None:
@@ -106,7 +111,8 @@ class Capture:
     def registered_with(self, other: "Capture") -> bool:
         """Both from the same camera pose (the robot held still): one's depth serves the other."""
         pairs = [(self.camera_in_base, other.camera_in_base)]
-        if self.fixed_from_base is not None and other.fixed_from_base is not None:
+        if self.fixed_from_base is not None and other.fixed_from_base is not None \
+                and self.fixed_frame == other.fixed_frame:
             pairs.append((self.fixed_from_base, other.fixed_from_base))
         return all(np.linalg.norm(a.translation - b.translation) <= REGISTERED_WITHIN_M
                    and (a.rotation.inv() * b.rotation).magnitude() <= REGISTERED_WITHIN_RAD for a, b in pairs)
@@ -115,8 +121,8 @@ class Capture:
 class Cameras:
     """Snapshots from the bridge, one at a time, placed in the fixed frame by tf."""
 
-    def __init__(self, bus: Bus, clock: Clock, tf: TransformBuffer, fixed_frame: str) -> None:
-        self.clock, self.tf, self.fixed_frame = clock, tf, fixed_frame
+    def __init__(self, bus: Bus, clock: Clock, tf: TransformBuffer, fixed_frames: tuple[str, ...]) -> None:
+        self.clock, self.tf, self.fixed_frames = clock, tf, fixed_frames
         # The bridge renders in its physics thread without releasing the GIL, so its status
         # heartbeat pauses for a whole render (a wide 1280x960 view: up to ~1 s on a busy host).
         self._client = ActionClient(bus, clock, SNAPSHOT, lost_timeout=SNAPSHOT_LOST_TIMEOUT_S)
@@ -138,21 +144,23 @@ class Cameras:
             raise CaptureError(f"camera/snapshot of {camera} came without the depth asked for")
         stamp = raw.rgb.header.utime / 1e6
         depth = decode_depth(bytes(raw.depth.data)) if raw.has_depth else None
+        frame, fixed_from_base = self.base_at(stamp) or ("", None)
         return Capture(raw, stamp, decode_rgb(bytes(raw.rgb.data)), depth, np.array(raw.rgb.info.K).reshape(3, 3),
-                       pose_transform(raw.rgb.camera_pose), self._fixed_from_base(stamp))
+                       pose_transform(raw.rgb.camera_pose), fixed_from_base, frame)
 
-    def _fixed_from_base(self, stamp: float) -> Transform | None:
-        """fixed <- base_footprint at the capture, waiting a little for odometry that lags behind."""
-        found: list[Transform] = []
-
-        def lookup() -> bool:
+    def base_at(self, stamp: float) -> tuple[str, Transform] | None:
+        """(fixed frame, fixed <- base_footprint) at the capture: the first fixed frame on tf, once
+        tf has heard it at or after `stamp` (odometry lags behind under load; the newest pose
+        before the image would place a turning robot's view where it no longer was)."""
+        known = self.tf.frames()
+        for frame in self.fixed_frames:
+            if frame not in known and not any(parent == frame for parent, _, _ in known.values()):
+                continue
             try:
-                found.append(self.tf.lookup(self.fixed_frame, BASE_FRAME, stamp))
+                return frame, self.tf.lookup(frame, BASE_FRAME, stamp, wait_s=TF_WAIT_S, hold=False)
             except FrameError:
-                return False
-            return True
-        self.clock.wait_until(lookup, TF_WAIT_S, poll=0.02)
-        return found[0] if found else None
+                continue
+        return None
 
     def close(self) -> None:
         self._client.close()
@@ -241,10 +249,10 @@ class Watches:
 class Perception:
     """The actions, the watched-tag loop and the task frames of one perception process."""
 
-    def __init__(self, ctx: ProcessContext, home: str, fixed_frame: str, tag_size_m: float) -> None:
-        self.ctx, self.fixed_frame = ctx, fixed_frame
+    def __init__(self, ctx: ProcessContext, home: str, fixed_frames: tuple[str, ...], tag_size_m: float) -> None:
+        self.ctx, self.fixed_frames = ctx, fixed_frames
         self.tf = TransformBuffer(ctx.bus, ctx.clock)
-        self.cameras = Cameras(ctx.bus, ctx.clock, self.tf, fixed_frame)
+        self.cameras = Cameras(ctx.bus, ctx.clock, self.tf, fixed_frames)
         self.frames = NamedFrames(ctx.bus, ctx.clock)
         self.tags = TagDetector(tag_size_m)
         self.faces = FaceDetector()
@@ -291,9 +299,9 @@ class Perception:
     def _detections_msg(self, view: Capture, camera: str, tags: list[TagPose]) -> tag_detections_t:
         fixed_from_camera = view.fixed_from_camera
         if fixed_from_camera is None:
-            self._warn.warn("no-fixed", f"no {self.fixed_frame} -> {BASE_FRAME} on tf at capture: tags are "
+            self._warn.warn("no-fixed", f"no {' or '.join(self.fixed_frames)} -> {BASE_FRAME} on tf at capture: tags are "
                                         f"reported in {BASE_FRAME} and get no frames (is robot_state running?)")
-        frame = self.fixed_frame if fixed_from_camera is not None else BASE_FRAME
+        frame = view.fixed_frame if fixed_from_camera is not None else BASE_FRAME
         to_frame = fixed_from_camera if fixed_from_camera is not None else view.camera_in_base
         msg = tag_detections_t()
         msg.header.utime, msg.header.frame_id = int(round(view.stamp * 1e6)), frame
@@ -308,7 +316,7 @@ class Perception:
             entry.depth_refined = tag.depth_refined
             msg.tags.append(entry)
             if fixed_from_camera is not None:
-                self.frames.set(tag_frame(tag.id), self.fixed_frame, pose)
+                self.frames.set(tag_frame(tag.id), view.fixed_frame, pose)
                 self.known_tags.add(tag.id)
         msg.n = len(msg.tags)
         return msg
@@ -358,11 +366,11 @@ class Perception:
         name = goal.frame_name or "face"
         if not FRAME_NAME.match(name):
             return f"frame_name {name!r}: use letters, digits, '_', '.', '/' or '-' (at most 63), no spaces"
-        if (name in self.tf.frames() and not self.frames.owns(name)) or name in (BASE_FRAME, self.fixed_frame):
+        if (name in self.tf.frames() and not self.frames.owns(name)) or name in (BASE_FRAME, *self.fixed_frames):
             return f"frame '{name}' already belongs to another process (e.g. a robot link): choose another name"
         if goal.orientation_frame:
             try:
-                self.tf.lookup(self.fixed_frame, goal.orientation_frame)
+                self.tf.lookup(BASE_FRAME, goal.orientation_frame)
             except FrameError as err:
                 return f"orientation_frame: {err}"
         return _timeout_problem(goal.timeout_s)
@@ -372,7 +380,7 @@ class Perception:
         name = goal.frame_name or "face"
         deadline = self.ctx.clock.now() + goal.timeout_s
         result = detect_face_result_t()
-        result.frame_name, result.header.frame_id = name, self.fixed_frame
+        result.frame_name = name
         while True:
             try:
                 view = self.cameras.capture("head_rgbd", with_depth=True)
@@ -381,15 +389,17 @@ class Perception:
                 return None
             fixed_from_camera = view.fixed_from_camera
             if fixed_from_camera is None:
-                handle.abort(text=f"no {self.fixed_frame} -> {BASE_FRAME} on tf: is robot_state running?")
+                handle.abort(text=f"no {' or '.join(self.fixed_frames)} -> {BASE_FRAME} on tf: "
+                                  f"is robot_state running?")
                 return None
             faces = self.faces.detect(view.rgb, view.depth_m, view.K)
             if faces:
                 face = faces[0]
                 xyz = fixed_from_camera.apply(face.in_camera)
-                rotation = self._face_orientation(goal.orientation_frame, xyz, fixed_from_camera.translation,
-                                                  view.stamp)
-                self.frames.set(name, self.fixed_frame, Transform(xyz, rotation))
+                rotation = self._face_orientation(view.fixed_frame, goal.orientation_frame, xyz,
+                                                  fixed_from_camera.translation, view.stamp)
+                self.frames.set(name, view.fixed_frame, Transform(xyz, rotation))
+                result.header.frame_id = view.fixed_frame
                 result.found, result.faces_seen = True, len(faces)
                 result.header.utime = int(round(view.stamp * 1e6))
                 result.pose = pose_msg(Transform(xyz, rotation))
@@ -403,13 +413,14 @@ class Perception:
                 handle.preempted(text="detect_face cancelled")
                 return None
 
-    def _face_orientation(self, frame: str, face: np.ndarray, camera: np.ndarray, stamp: float) -> Rotation:
+    def _face_orientation(self, fixed_frame: str, frame: str, face: np.ndarray, camera: np.ndarray,
+                          stamp: float) -> Rotation:
         """That frame's orientation; none given: facing the camera (z toward it, y up)."""
         if frame:
             try:
-                return self.tf.lookup(self.fixed_frame, frame, stamp).rotation
+                return self.tf.lookup(fixed_frame, frame, stamp).rotation
             except FrameError:
-                return self.tf.lookup(self.fixed_frame, frame).rotation
+                return self.tf.lookup(fixed_frame, frame).rotation
         toward = (camera - face) * np.array([1.0, 1.0, 0.0])
         z = toward / np.linalg.norm(toward) if np.linalg.norm(toward) > 1e-6 else np.array([1.0, 0.0, 0.0])
         y = np.array([0.0, 0.0, 1.0])
@@ -488,8 +499,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m services.perception", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--home", default="default", help="whose deployments give the task frames (default: default)")
-    parser.add_argument("--fixed-frame", default=DEFAULT_FIXED_FRAME,
-                        help="the frame tag and face frames hang from (default: odom)")
+    parser.add_argument("--fixed-frames", default=",".join(DEFAULT_FIXED_FRAMES), metavar="F,G",
+                        help="tag and face frames hang from the first of these on tf "
+                             f"(default: {','.join(DEFAULT_FIXED_FRAMES)})")
     parser.add_argument("--tag-hz", type=float, default=DEFAULT_TAG_HZ,
                         help="while someone watches tags (perception/watch_tags), look this often, sim time "
                              "(0: only for detect_tags goals; default 1)")
@@ -498,18 +510,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.tag_hz < 0 or not math.isfinite(args.tag_hz) or not 0 < args.tag_size < 2:
         parser.error("--tag-hz must be >= 0 and --tag-size in (0, 2) m")
+    fixed_frames = tuple(f.strip() for f in args.fixed_frames.split(",") if f.strip())
+    if not fixed_frames:
+        parser.error("--fixed-frames: name at least one frame, e.g. map,odom")
     ctx = ProcessContext("perception")
     try:
         DeploymentStore(args.home).list()   # a broken store or shipped file: say so now, not every second
     except UserError as err:
         ctx.log.error("%s", err)
         return 2
-    perception = Perception(ctx, args.home, args.fixed_frame, args.tag_size)
+    perception = Perception(ctx, args.home, fixed_frames, args.tag_size)
     ctx.bus.start()
     if args.tag_hz > 0:
         threading.Thread(target=perception.watch_loop, args=(args.tag_hz,), name="watch-tags", daemon=True).start()
     ctx.log.info("perception on %s: tags in %s on request%s, deployments of home '%s'", ctx.bus.url,
-                 args.fixed_frame, f" and every {1 / args.tag_hz:g} s while watched" if args.tag_hz > 0 else "",
+                 " or ".join(fixed_frames), f" and every {1 / args.tag_hz:g} s while watched" if args.tag_hz > 0 else "",
                  args.home)
     rate = ctx.clock.rate(REPUBLISH_HZ)
     try:

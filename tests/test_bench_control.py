@@ -5,12 +5,15 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from sim_bridge.base import STOP_DECEL_MPS2
 
 KEYS = ("halt_ms_p50", "cartesian_line_error_mm_p95", "nav_goal_error_cm_p50", "refined_goal_error_cm_p50",
         "base_halt_ms_p50")
 
 
+@pytest.mark.long      # 25 s for one benchmark's JSON; the arm tests measure the same control
 def test_control_benchmark_prints_sane_figures_as_one_json_object():
     done = subprocess.run([sys.executable, "-m", "rosco.cli", "bench", "control", "--json", "-n", "1"],
                           capture_output=True, text=True, timeout=400)

@@ -67,6 +67,9 @@ def test_crashing_child_is_respawned_up_to_max(tmp_path: Path) -> None:
         assert {1, 2} <= seen_restarts
         assert handle.process("steady").state in ("starting", "running")
         assert handle.proc.poll() is None  # the rest of the set keeps running
+        # The status can come before the launcher's last line is read from its pipe (a race
+        # that failed a full run on 2026-12-20): wait for the line.
+        assert wait_for(lambda: "not restarting" in handle.output(), 10), handle.output()
         out = handle.output()
     assert out.count("[crasher] crashing") == 3
     assert "'crasher' exited with code 1; restarting in 0.2 s (restart 1 of 2)" in out

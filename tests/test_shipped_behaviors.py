@@ -267,6 +267,7 @@ def test_light_switch_toggles_the_living_room_light():
         "the living room light was off to begin with"
 
 
+@pytest.mark.long      # make test's 15 min: the light switch's run covers the same blocks
 def test_rocker_switch_presses_the_living_room_rocker_on():
     done, truth, _ = run_launched("--deployment", "living_rocker", env={"ROSCO_START_POSE": "living_rocker"})
     assert_succeeded(done, "rocker_switch")
@@ -285,6 +286,7 @@ def test_press_button_unlocks_the_closet_door():
     assert_door_unlocked(truth)
 
 
+@pytest.mark.long      # make test's 15 min: handoff covers holding and letting go
 def test_drop_in_trash_puts_the_held_object_in_the_bin():
     done, truth, _ = run_launched("--deployment", "living_trash",
                                   env={"ROSCO_START_POSE": "living_trash", "ROSCO_START_HOLDING": "right:pill_box"})

@@ -27,6 +27,7 @@ from rosco.errors import UserError
 TF_CHANNEL = "tf"
 HISTORY_S = 10.0          # how far back a lookup at a past time can go
 MAX_AGE_S = 1.0           # a non-static edge older than this (clock time) is stale
+JUMP_BACK_S = 1.0         # a stamp this much older than an edge's newest is a clock jump, not disorder
 KEEPALIVE_S = 0.2         # an edge that holds still is re-sent this often: well inside MAX_AGE_S
 MOVED_M = 1e-6            # an edge that moved less than this (and MOVED_RAD) did not move
 MOVED_RAD = 1e-6
@@ -129,7 +130,14 @@ class TransformBuffer:
                 edge.stamps.clear()
                 edge.values.clear()
             elif edge.stamps and stamp < edge.stamps[-1]:
-                return  # out of order (e.g. a replayed log); keep history monotonic
+                if stamp >= edge.stamps[-1] - JUMP_BACK_S:
+                    return  # out of order; keep history monotonic
+                # The publisher's clock jumped back: wall time until the sim clock was heard (the
+                # auto clock), a restarted simulator, a replay. Start the edge anew, as ROS tf
+                # does; kept, one early wall-clock stamp made every later message "out of order"
+                # and froze map -> odom at its first value for the whole run (2026-12-20).
+                edge.stamps.clear()
+                edge.values.clear()
             edge.stamps.append(stamp)
             edge.values.append(transform)
             while not is_static and edge.stamps and edge.stamps[0] < stamp - self.history_s:

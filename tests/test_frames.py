@@ -72,6 +72,21 @@ def test_without_hold_a_time_after_the_newest_stamp_waits_for_the_edge_that_brac
     assert math.degrees(between.rotation.as_euler("xyz")[2]) == pytest.approx(45.0)
 
 
+def test_a_clock_that_jumps_back_starts_the_edge_anew(bus):
+    """Regression: the base published map -> odom stamped with wall time before it heard the sim
+    clock; every later (sim-stamped) correction was then dropped as out of order, and goals in a
+    task frame were resolved onto the map with the first correction for a whole run: the robot
+    drove into a doorway, its goal 1.2 m off, once odometry had drifted that far."""
+    clock = Clock(bus, "wall")
+    buffer = TransformBuffer(bus, clock, history_s=1e10)
+    buffer.add("map", "odom", 1.77e9, Transform(np.array([2.5, 2.0, 0.0]), rotz(0)))
+    buffer.add("map", "odom", 60.0, Transform(np.array([2.4, 1.9, 0.0]), rotz(-3)))
+    buffer.add("map", "odom", 59.9, Transform(np.array([9.0, 9.0, 0.0]), rotz(0)))     # late: dropped
+    buffer.add("map", "odom", 60.1, Transform(np.array([2.3, 1.8, 0.0]), rotz(-4)))
+    assert np.allclose(buffer.lookup("map", "odom", 60.05).translation, [2.35, 1.85, 0.0])
+    assert buffer.frames()["odom"][1] == 60.1
+
+
 def test_a_stale_edge_is_waited_for_when_asked_but_never_on_the_handler_thread(bus):
     """Regression: under load robot_state's odom edge lagged 1.1 s and look_at was rejected."""
     clock = Clock(bus, "wall")

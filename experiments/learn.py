@@ -38,12 +38,12 @@ import yaml
 
 from experiments.pairs import PAIRS, Act, Pair
 from homes import site
-from lcmtypes import ground_truth_t, navigate_goal_t
+from lcmtypes import ground_truth_t, navigate_goal_t, tuck_goal_t
 from learning.store import LearnerStore
 from rosco.actions import ActionClient, GoalStatus
 from rosco.bus import Bus
 from rosco.clock import Clock
-from rosco.channels import NAVIGATE
+from rosco.channels import NAVIGATE, TUCK
 from rosco.errors import UserError
 from rosco.files import write_file_atomically
 from rosco.launch.handle import launched
@@ -98,6 +98,17 @@ class State:
 
     def trial(self, action: str, arm: str, n: int) -> dict[str, Any] | None:
         return next((t for t in self.trials if (t["action"], t["arm"], t["trial"]) == (action, arm, n)), None)
+
+    def to_run(self, action: str, arm: str, n: int) -> bool:
+        """Whether that trial is still to run: never tried, or not run (the device could not be
+        reset, the start pose not reached), which is dropped here to be tried again."""
+        done = self.trial(action, arm, n)
+        if done is None:
+            return True
+        if str(done.get("note", "")).startswith("not run"):
+            self.trials.remove(done)
+            return True
+        return False
 
 
 class Truth:
@@ -274,7 +285,7 @@ class Experiment:
         self._step_done(key, record)
 
     def _trial(self, pair: Pair, act: Act, arm: str, n: int) -> None:
-        if self.state.trial(act.action, arm, n) is not None:
+        if not self.state.to_run(act.action, arm, n):
             return
         pose = self._start_pose(act, n)
         started = time.monotonic()
@@ -336,6 +347,17 @@ class Experiment:
         goal.frame = "map"
         goal.pose.position = [x, y, 0.0]
         goal.pose.orientation = [0.0, 0.0, math.sin(math.radians(yaw_deg) / 2), math.cos(math.radians(yaw_deg) / 2)]
+        # An aborted run may have left an arm out, and the base drives only tucked.
+        tuck = tuck_goal_t()
+        tuck.tuck_left = tuck.tuck_right = True
+        tucker = ActionClient(self.bus, Clock(self.bus), TUCK, lost_timeout=5.0)
+        try:
+            tucked = tucker.call(tuck, timeout=COMMAND_S, server_timeout=10.0)
+        finally:
+            tucker.close()
+        if tucked.status is not GoalStatus.SUCCEEDED:
+            return f"not run: arm/tuck before driving to the start pose ended " \
+                   f"{tucked.status.name if tucked.status else 'LOST'} ({tucked.text})"
         client = ActionClient(self.bus, Clock(self.bus), NAVIGATE, lost_timeout=5.0)
         try:
             for _ in range(DRIVES):

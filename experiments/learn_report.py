@@ -242,6 +242,7 @@ def _readme(state: State, summary: dict[str, Any]) -> str:
         if actions:
             lines += _tables(actions, summary["by_authoring"][group], s["trials"], examples_table, trials_table,
                              title, thesis_median)
+            lines += _failures([t for t in state.trials if t["action"] in actions])
     lines += ["", "## Overall", "",
               "| figure | learned | random sampling | no learning | target [thesis] |", "|---|---|---|---|---|",
               f"| first-try success | {_fraction(summary['first_try_success'])} | "
@@ -289,6 +290,17 @@ def _tables(actions: dict[str, Any], figures: dict[str, Any], trials: int, examp
               f"{_fraction(figures['within_2_tries'])} (no learning: first try "
               f"{_fraction(figures['baseline_first_try_success'])}).", ""]
     return lines
+
+
+def _failures(trials: list[dict[str, Any]]) -> list[str]:
+    """What happened in each trial that did not succeed: a try that failed, a run that aborted
+    before it tried (which counts as failed), or a trial not run."""
+    failed = [t for t in trials if not t["success"]]
+    if not failed:
+        return []
+    return ["Trials that did not succeed:", ""] + [
+        f"- `{t['action']}`, {t['arm'].replace('_', ' ')}, trial {t['trial']}: "
+        f"{t.get('note') or t.get('run') or 'failed'}" for t in failed] + [""]
 
 
 def _progress(state: State, summary: dict[str, Any]) -> list[str]:

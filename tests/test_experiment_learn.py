@@ -82,6 +82,7 @@ def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_pat
     readme = (tmp_path / "report" / "README.md").read_text()
     assert "| Living room switch off (`living_light_off`) | 8 | 13 | 21 | converged: ... | 5 / 16 |" in readme
     assert "| Living room switch off | 1 | 1 | 0 | 0 | 50 % | 0 % |" in readme
+    assert "- `living_light_off`, no learning, trial 2: failed" in readme          # each one that did not succeed
     assert summary["median_examples_to_converge"] == 21
     assert "seed 7" in readme
     assert "**Under way:** 2 of 4 training steps and 6 of 12 trials done" in readme
@@ -120,6 +121,19 @@ def test_going_on_needs_the_same_seed_and_budget_and_unknown_pairs_are_named(tmp
     Experiment(Settings(["living_light", "kitchen_light"], seed=1, budget=40), out)     # more pairs: fine
     with pytest.raises(UserError, match="no pair hall_light; known: living_light, kitchen_light"):
         Experiment(Settings(["hall_light"]), tmp_path / "other")
+
+
+def test_going_on_tries_again_the_trials_that_were_not_run_and_only_those():
+    state = State(vars(Settings(["living_light"], trials=2, budget=30, seed=7)))
+    state.trials = [trial("living_light_off", "learned", 1, 1, True),
+                    trial("living_light_off", "learned", 2, 0, False, note="aborted at situate"),
+                    trial("living_light_off", "no_learning", 2, 0, False,
+                          note="not run: base/navigate to the start pose failed 2 times")]
+    assert not state.to_run("living_light_off", "learned", 1)
+    assert not state.to_run("living_light_off", "learned", 2)          # it ran, and failed
+    assert state.to_run("living_light_off", "no_learning", 1)          # never tried
+    assert state.to_run("living_light_off", "no_learning", 2)          # not run: again
+    assert state.trial("living_light_off", "no_learning", 2) is None and len(state.trials) == 2
 
 
 def test_rough_points_lie_on_the_surface_seeded_and_as_far_off_as_asked(tmp_path: Path):

@@ -56,9 +56,9 @@ from services.perception.tags import DEFAULT_TAG_SIZE_M, TagDetector, TagPose, r
 
 TAGS_CHANNEL = "perception/tags"
 # Tags and faces hang from the first of these on tf. The map first: a tag seen an hour ago is
-# still where it was on the map, while odometry drifts (2 deg of heading in 10 min of practice,
-# 2026-12-20): from a pose where the tag was not seen again, its frame in odom put the robot in a
-# doorway 70 cm off. Odom without a localizer (a set with no base service).
+# still where it was on the map, while odometry drifts (1.9 deg of heading in 10 min of
+# practice, 2026-12-20) and a look that misses the tag keeps its old frame. Odom without a
+# localizer (a set with no base service).
 DEFAULT_FIXED_FRAMES = ("map", "odom")
 DEFAULT_TAG_HZ = 1.0            # looks per sim second while a watch is alive
 MAX_WATCH_S = 3600.0

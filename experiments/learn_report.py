@@ -39,9 +39,11 @@ def arm_figures(trials: list[dict[str, Any]]) -> dict[str, Any]:
     if not n:
         return {"trials": 0, "not_run": not_run}
     ok = [t for t in run if t["success"]]
-    return {"trials": n, "first_try": round(sum(t["tries"] == 1 for t in ok) / n, 3),
-            "within_2": round(sum(t["tries"] <= 2 for t in ok) / n, 3), "success": round(len(ok) / n, 3),
-            "tries_until_success": [t["tries"] for t in ok], "failures": n - len(ok), "not_run": not_run}
+    # A success took a try even if the learner's verdict of it failed and it added no label.
+    tries = [max(1, t["tries"]) for t in ok]
+    return {"trials": n, "first_try": round(sum(k == 1 for k in tries) / n, 3),
+            "within_2": round(sum(k <= 2 for k in tries) / n, 3), "success": round(len(ok) / n, 3),
+            "tries_until_success": tries, "failures": n - len(ok), "not_run": not_run}
 
 
 def summarize(state: State) -> dict[str, Any]:

@@ -58,6 +58,10 @@ def test_arm_figures_count_tries_only_of_successful_trials():
     figures = arm_figures(trials)         # the trial not run counts for no arm
     assert (figures["trials"], figures["first_try"], figures["within_2"], figures["success"]) == (4, 0.25, 0.5, 0.75)
     assert figures["tries_until_success"] == [1, 2, 3] and figures["failures"] == 1 and figures["not_run"] == 1
+    # Regression: a success whose verdict failed (a stale tf refused the "after" snapshot) added
+    # no label and was counted as neither a first nor a second try.
+    unjudged = arm_figures([trial("a", "learned", 1, 0, True, run="report_result aborted: SensingError")])
+    assert (unjudged["first_try"], unjudged["tries_until_success"]) == (1.0, [1])
 
 
 def test_the_report_has_the_thesis_tables_with_the_baselines_beside_them(tmp_path: Path):

@@ -22,7 +22,8 @@ from services.arm.kinematics import Kinematics
 from services.arm.motion import Interrupted, JointArbiter, Motion
 from services.robot_io import JointStates, RunStop
 
-FRAME_WAIT_S = 1.0        # clock s a goal waits for a frame gone stale before it fails
+FRAME_WAIT_S = 3.0        # clock s a goal waits for a frame gone stale before it fails (robot_state's
+                          # odom edge paused 2.4 s under load on 2 cores, 2026-12-20)
 
 
 class ArmRobot:

@@ -47,7 +47,7 @@ from rosco.bus import Bus, RateLimitedWarning
 from rosco.channels import DETECT_FACE, DETECT_TAGS, RGBD_SNAPSHOT, SNAPSHOT, WATCH_TAGS_CHANNEL
 from rosco.clock import Clock
 from rosco.errors import UserError
-from rosco.frames import FrameError, Transform, TransformBuffer, publish_transforms, transform_msg
+from rosco.frames import FrameError, StaleFrameError, Transform, TransformBuffer, publish_transforms, transform_msg
 from rosco.images import decode_depth, decode_rgb, encode_cloud
 from rosco.process import ProcessContext
 from services.perception.cloud import cloud_in_frame
@@ -65,7 +65,8 @@ MAX_WATCH_S = 3600.0
 REPUBLISH_HZ = 1.0
 CAPTURE_TIMEOUT_S = 15.0        # a 1280x960 render takes ~0.4 s; a busy bridge, more
 SNAPSHOT_LOST_TIMEOUT_S = 5.0
-TF_WAIT_S = 1.0                 # for odom -> base_footprint to reach a capture's time
+TF_WAIT_S = 3.0                 # for odom -> base_footprint to reach a capture's time (it paused 2.4 s
+                                # under load on 2 cores, 2026-12-20)
 SMALL_TAG_PX = 40.0             # smaller than this at 640x480 (farther than ~1.3 m): look again at 1280x960
 DEFAULT_STRIDE = 2
 MAX_STRIDE = 16
@@ -299,7 +300,8 @@ class Perception:
     def _detections_msg(self, view: Capture, camera: str, tags: list[TagPose]) -> tag_detections_t:
         fixed_from_camera = view.fixed_from_camera
         if fixed_from_camera is None:
-            self._warn.warn("no-fixed", f"no {' or '.join(self.fixed_frames)} -> {BASE_FRAME} on tf at capture: tags are "
+            self._warn.warn("no-fixed", f"no {' or '.join(self.fixed_frames)} -> {BASE_FRAME} on tf at capture: "
+                                        f"tags are "
                                         f"reported in {BASE_FRAME} and get no frames (is robot_state running?)")
         frame = view.fixed_frame if fixed_from_camera is not None else BASE_FRAME
         to_frame = fixed_from_camera if fixed_from_camera is not None else view.camera_in_base
@@ -433,6 +435,8 @@ class Perception:
         if goal.frame and goal.frame not in (HEAD_CAMERA_FRAME, BASE_FRAME):
             try:
                 self.tf.lookup(goal.frame, BASE_FRAME)
+            except StaleFrameError:
+                pass        # known, only late: placing the capture waits for it
             except FrameError as err:
                 return f"frame: {err}"
         return None
@@ -450,7 +454,8 @@ class Perception:
             frame_from_camera = Transform.identity()
         else:
             try:
-                frame_from_camera = self.tf.lookup(frame, BASE_FRAME, view.stamp) * view.camera_in_base
+                frame_from_camera = self.tf.lookup(frame, BASE_FRAME, view.stamp, wait_s=TF_WAIT_S,
+                                                   hold=False) * view.camera_in_base
             except FrameError as err:
                 handle.abort(text=f"cannot place the cloud in '{frame}': {err}")
                 return None
@@ -524,7 +529,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.tag_hz > 0:
         threading.Thread(target=perception.watch_loop, args=(args.tag_hz,), name="watch-tags", daemon=True).start()
     ctx.log.info("perception on %s: tags in %s on request%s, deployments of home '%s'", ctx.bus.url,
-                 " or ".join(fixed_frames), f" and every {1 / args.tag_hz:g} s while watched" if args.tag_hz > 0 else "",
+                 " or ".join(fixed_frames),
+                 f" and every {1 / args.tag_hz:g} s while watched" if args.tag_hz > 0 else "",
                  args.home)
     rate = ctx.clock.rate(REPUBLISH_HZ)
     try:
